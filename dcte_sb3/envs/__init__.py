@@ -1,0 +1,41 @@
+"""Gymnasium environments of the toolkit, registered as ``dcte/SingleRobotGrid-v0`` and
+``dcte/JointActionGrid-v0`` when :mod:`dcte_sb3` is imported."""
+
+from gymnasium.envs.registration import register, registry
+
+from dcte_sb3.envs.codec import (
+    decode_joint_action,
+    decode_joint_actions,
+    encode_joint_action,
+    encode_joint_actions,
+)
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.envs.joint_action import JointActionGridEnv
+from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
+from dcte_sb3.envs.reservations import SpaceTimeReservations, path_footprint
+from dcte_sb3.envs.single_robot import SingleRobotGridEnv
+
+ENV_IDS = {
+    "dcte/SingleRobotGrid-v0": "dcte_sb3.envs.single_robot:SingleRobotGridEnv",
+    "dcte/JointActionGrid-v0": "dcte_sb3.envs.joint_action:JointActionGridEnv",
+}
+for _env_id, _entry_point in ENV_IDS.items():
+    if _env_id not in registry:
+        # The envs truncate episodes themselves (max_episode_steps option), so no TimeLimit here.
+        register(id=_env_id, entry_point=_entry_point, disable_env_checker=True)
+
+__all__ = [
+    "ENCODERS",
+    "ENV_IDS",
+    "GridLayout",
+    "GridWorldEnv",
+    "JointActionGridEnv",
+    "ObservationEncoder",
+    "SingleRobotGridEnv",
+    "SpaceTimeReservations",
+    "decode_joint_action",
+    "decode_joint_actions",
+    "encode_joint_action",
+    "encode_joint_actions",
+    "path_footprint",
+]

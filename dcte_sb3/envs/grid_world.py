@@ -1,0 +1,273 @@
+"""The grid world both environments step: moves, collisions, rewards, shaping, reservations.
+
+Each step is a handful of numpy operations over the robots: no per-cell Python loops.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from dcte_sb3.envs.observations import GridLayout, ObservationEncoder, make_encoder
+from dcte_sb3.envs.reservations import SpaceTimeReservations
+from dcte_sb3.world.grid import MOVES, UNREACHABLE, Cell, as_grid, distance_map, in_bounds
+
+#: The paper's rewards.
+GOAL_REWARD = 1.0
+MOVE_REWARD = 0.0
+COLLISION_REWARD = -1.0
+RETURN_TO_START_REWARD = -1.0
+
+CELL_PIXELS = 12
+ROBOT_COLOURS = np.array(
+    [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)],
+    dtype=np.uint8,
+)
+
+
+class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
+    """Shared core of :class:`SingleRobotGridEnv` and :class:`JointActionGridEnv`.
+
+    Subclasses only say how an action number becomes one move per robot (:meth:`robot_moves`).
+    The options are documented on the subclasses.
+    """
+
+    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        grid: object,
+        starts: Sequence[Cell],
+        goals: Sequence[Cell],
+        *,
+        observation: str = "onehot",
+        observation_kwargs: dict[str, Any] | None = None,
+        time_feature: bool = False,
+        max_episode_steps: int | None = None,
+        terminate_on_collision: bool = True,
+        reward_shaping: bool = False,
+        shaping_gamma: float = 0.99,
+        goal_reward: float = GOAL_REWARD,
+        move_reward: float = MOVE_REWARD,
+        collision_reward: float = COLLISION_REWARD,
+        return_to_start_reward: float = RETURN_TO_START_REWARD,
+        static_reserved: object | None = None,
+        reservations: SpaceTimeReservations | None = None,
+        start_time: int = 0,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.grid = as_grid(grid)
+        self.blocked = self.grid | self._static_mask(static_reserved)
+        self.starts = np.array(starts, dtype=np.int64).reshape(-1, 2)
+        self.goals = np.array(goals, dtype=np.int64).reshape(-1, 2)
+        self.n_robots = len(self.starts)
+        self._check_robots()
+        if reservations is not None and reservations.shape != self.grid.shape:
+            raise ValueError(f"reservations have shape {reservations.shape}, the grid {self.grid.shape}")
+        if start_time < 0:
+            raise ValueError(f"start_time must be non-negative, got {start_time}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+
+        self._distances = np.stack([distance_map(self.blocked, tuple(goal)) for goal in self.goals])
+        start_distances = self._distances[np.arange(self.n_robots), self.starts[:, 0], self.starts[:, 1]]
+        for robot, distance in enumerate(start_distances, start=1):
+            if distance == UNREACHABLE:
+                raise ValueError(
+                    f"robot {robot} goal {self.goals[robot - 1].tolist()} is unreachable "
+                    f"from its start {self.starts[robot - 1].tolist()}"
+                )
+        if max_episode_steps is None:
+            max_episode_steps = 2 * int(start_distances.max()) + 10
+        if max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be positive, got {max_episode_steps}")
+        if not 0.0 < shaping_gamma <= 1.0:
+            raise ValueError(f"shaping_gamma must be in (0, 1], got {shaping_gamma}")
+
+        self.max_episode_steps = int(max_episode_steps)
+        self.terminate_on_collision = terminate_on_collision
+        self.reward_shaping = reward_shaping
+        self.shaping_gamma = shaping_gamma
+        self.goal_reward = goal_reward
+        self.move_reward = move_reward
+        self.collision_reward = collision_reward
+        self.return_to_start_reward = return_to_start_reward
+        self.reservations = reservations
+        self.start_time = int(start_time)
+        self.render_mode = render_mode
+        # Normalising each robot's potential by its map's largest distance keeps shaping terms
+        # within [-1, 1] per robot, the scale of the paper's rewards.
+        finite = np.where(self._distances == UNREACHABLE, 0, self._distances)
+        self._potential_scale = np.maximum(finite.reshape(self.n_robots, -1).max(axis=1), 1).astype(np.float64)
+
+        self.layout = GridLayout(
+            blocked=self.blocked,
+            starts=self.starts,
+            goals=self.goals,
+            reservations=reservations,
+            start_time=self.start_time,
+            max_episode_steps=self.max_episode_steps,
+        )
+        self.encoder: ObservationEncoder = make_encoder(
+            observation, self.layout, time_feature, **(observation_kwargs or {})
+        )
+        self.observation_space = self.encoder.observation_space
+        self._positions = self.starts.copy()
+        self._at_goal = np.zeros(self.n_robots, dtype=bool)
+        self._t = self.start_time
+        self._elapsed = 0
+
+    def _static_mask(self, static_reserved: object | None) -> np.ndarray:
+        """``static_reserved`` as a mask: either a bool array of the grid's shape or a list of cells."""
+        mask = np.zeros_like(self.grid)
+        if static_reserved is None:
+            return mask
+        array = np.asarray(static_reserved)
+        if array.dtype == bool:
+            if array.shape != self.grid.shape:
+                raise ValueError(f"static_reserved mask has shape {array.shape}, the grid {self.grid.shape}")
+            return array.copy()
+        cells = array.astype(np.int64).reshape(-1, 2)
+        outside = ((cells < 0) | (cells >= self.grid.shape)).any(axis=1)
+        if outside.any():
+            raise ValueError(f"static reserved cell {cells[outside][0].tolist()} is out of bounds")
+        mask[cells[:, 0], cells[:, 1]] = True
+        return mask
+
+    def _check_robots(self) -> None:
+        if self.n_robots == 0:
+            raise ValueError("at least one robot is needed")
+        if len(self.goals) != self.n_robots:
+            raise ValueError(f"{self.n_robots} starts but {len(self.goals)} goals")
+        for robot in range(self.n_robots):
+            for role, cell in (("start", self.starts[robot]), ("goal", self.goals[robot])):
+                if not in_bounds(self.grid.shape, tuple(cell)):
+                    raise ValueError(f"robot {robot + 1} {role} {cell.tolist()} is out of bounds")
+                if self.blocked[tuple(cell)]:
+                    raise ValueError(f"robot {robot + 1} {role} {cell.tolist()} is on an obstacle or reserved cell")
+        for role, cells in (("start", self.starts), ("goal", self.goals)):
+            if len(np.unique(cells, axis=0)) != self.n_robots:
+                raise ValueError(f"two robots share a {role} cell")
+
+    # --- the subclass hook --------------------------------------------------------------------
+    def robot_moves(self, action: int) -> np.ndarray:
+        """Move index (row of ``MOVES``) of every robot for ``action``."""
+        raise NotImplementedError
+
+    # --- Gymnasium API ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self._positions = self.starts.copy()
+        self._at_goal = (self._positions == self.goals).all(axis=1)
+        self._t = self.start_time
+        self._elapsed = 0
+        return self._observation(), self._info(np.zeros(self.n_robots, dtype=bool))
+
+    def step(self, action: int | np.integer) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        old = self._positions
+        new = old + MOVES[self.robot_moves(int(action))] * ~self._at_goal[:, None]
+
+        outside = ((new < 0) | (new >= self.grid.shape)).any(axis=1)
+        inside = np.clip(new, 0, np.array(self.grid.shape) - 1)
+        collided = outside | self.blocked[inside[:, 0], inside[:, 1]]
+        new[collided] = old[collided]
+        # Undoing one robot's move can block another that moved into its old cell, so repeat
+        # until no moving robot clashes; every pass undoes at least one move.
+        while True:
+            clash = self._robot_clashes(old, new)
+            if self.reservations is not None:
+                clash |= self.reservations.conflicts(self._t, old, new)
+            collided |= clash
+            undo = clash & (new != old).any(axis=1)
+            if not undo.any():
+                break
+            new[undo] = old[undo]
+
+        arrived = ~self._at_goal & (new == self.goals).all(axis=1)
+        returned = (new == self.starts).all(axis=1) & (old != self.starts).any(axis=1)
+        rewards = np.full(self.n_robots, self.move_reward)
+        rewards[returned] = self.return_to_start_reward
+        rewards[arrived] = self.goal_reward
+        rewards[collided] = self.collision_reward
+
+        at_goal = self._at_goal | arrived
+        terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
+        reward = float(rewards.sum())
+        if self.reward_shaping:
+            next_potential = 0.0 if terminated else self._potential(new)
+            reward += self.shaping_gamma * next_potential - self._potential(old)
+
+        self._positions = new
+        self._at_goal = at_goal
+        self._t += 1
+        self._elapsed += 1
+        truncated = not terminated and self._elapsed >= self.max_episode_steps
+        return self._observation(), reward, terminated, truncated, self._info(collided)
+
+    def render(self) -> str | np.ndarray | None:
+        if self.render_mode == "ansi":
+            return self._render_text()
+        if self.render_mode == "rgb_array":
+            return self._render_image()
+        return None
+
+    # --- internals ----------------------------------------------------------------------------
+    @property
+    def positions(self) -> np.ndarray:
+        """Current ``(row, col)`` of every robot (a copy)."""
+        return self._positions.copy()
+
+    @property
+    def t(self) -> int:
+        """The absolute time step (``start_time`` at reset)."""
+        return self._t
+
+    def _robot_clashes(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+        if self.n_robots == 1:
+            return np.zeros(1, dtype=bool)
+        same_cell = (new[:, None, :] == new[None, :, :]).all(axis=2)
+        swapped = (new[:, None, :] == old[None, :, :]).all(axis=2) & (old[:, None, :] == new[None, :, :]).all(axis=2)
+        pairs = same_cell | swapped
+        np.fill_diagonal(pairs, False)
+        return pairs.any(axis=1)
+
+    def _potential(self, positions: np.ndarray) -> float:
+        distances = self._distances[np.arange(self.n_robots), positions[:, 0], positions[:, 1]]
+        return float(-(distances / self._potential_scale).sum())
+
+    def _observation(self) -> np.ndarray:
+        return self.encoder.encode(self._positions, self._t)
+
+    def _info(self, collided: np.ndarray) -> dict[str, Any]:
+        return {
+            "positions": self._positions.copy(),
+            "t": self._t,
+            "at_goal": self._at_goal.copy(),
+            "collided": collided,
+            "is_success": bool(self._at_goal.all()),
+        }
+
+    def _render_text(self) -> str:
+        chars = np.where(self.grid, "@", ".").astype("<U1")
+        chars[self.blocked & ~self.grid] = "x"
+        if self.reservations is not None:
+            chars[self.reservations.layer(self._t) & ~self.blocked] = "r"
+        chars[self.goals[:, 0], self.goals[:, 1]] = "*"
+        for robot, position in enumerate(self._positions):
+            chars[tuple(position)] = str((robot + 1) % 10)
+        return "\n".join("".join(row) for row in chars) + f"\nt={self._t}\n"
+
+    def _render_image(self) -> np.ndarray:
+        image = np.where(self.grid[..., None], np.uint8(40), np.uint8(245)).repeat(3, axis=2).astype(np.uint8)
+        image[self.blocked & ~self.grid] = (200, 200, 200)
+        colours = ROBOT_COLOURS[np.arange(self.n_robots) % len(ROBOT_COLOURS)]
+        image[self.goals[:, 0], self.goals[:, 1]] = (colours.astype(np.int64) + 255) // 2
+        image[self._positions[:, 0], self._positions[:, 1]] = colours
+        return image.repeat(CELL_PIXELS, axis=0).repeat(CELL_PIXELS, axis=1)

@@ -1,0 +1,166 @@
+"""Observation encoders of the grid envs: pick one by name with the env's ``observation`` option.
+
+=============  ==============================================================================
+name           features per robot (stacked over robots, robot 1 first)
+=============  ==============================================================================
+``relative``   paper-like: (goal - position) / (rows - 1, cols - 1), two values in [-1, 1]
+``onehot``     a one-hot vector of the robot's cell, rows * cols values
+``window``     a (2r+1)^2 egocentric window in three channels (obstacles and the map edge, other
+               robots, cells reserved at the next step) followed by the ``relative`` pair
+=============  ==============================================================================
+
+With ``time_feature=True`` every encoder appends one value, the elapsed fraction of the episode's
+step limit: space-time reservations make the right move depend on the clock.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from dcte_sb3.envs.reservations import SpaceTimeReservations
+
+
+@dataclass(frozen=True, eq=False)
+class GridLayout:
+    """What an encoder may see of an env: fixed at construction."""
+
+    blocked: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    reservations: SpaceTimeReservations | None
+    start_time: int
+    max_episode_steps: int
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.goals)
+
+
+class ObservationEncoder(ABC):
+    """Turns robot positions ``(n_robots, 2)`` and the absolute step ``t`` into a float32 vector."""
+
+    def __init__(self, layout: GridLayout, time_feature: bool = False) -> None:
+        self.layout = layout
+        self.time_feature = time_feature
+        size = self.features_per_robot() * layout.n_robots + int(time_feature)
+        low, high = self.bounds()
+        self.observation_space = spaces.Box(low=low, high=high, shape=(size,), dtype=np.float32)
+
+    @abstractmethod
+    def features_per_robot(self) -> int: ...
+
+    @abstractmethod
+    def bounds(self) -> tuple[float, float]: ...
+
+    @abstractmethod
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        """Features of every robot, shape ``(n_robots, features_per_robot())``."""
+
+    def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
+        features = self.robot_features(positions, t).astype(np.float32, copy=False).ravel()
+        if self.time_feature:
+            elapsed = (t - self.layout.start_time) / self.layout.max_episode_steps
+            features = np.append(features, np.float32(min(elapsed, 1.0)))
+        return features
+
+
+class RelativeGoalEncoder(ObservationEncoder):
+    """Position relative to the goal, normalised by the grid size (the paper's kind of input)."""
+
+    def __init__(self, layout: GridLayout, time_feature: bool = False) -> None:
+        rows, cols = layout.blocked.shape
+        self._scale = np.array([max(rows - 1, 1), max(cols - 1, 1)], dtype=np.float32)
+        super().__init__(layout, time_feature)
+
+    def features_per_robot(self) -> int:
+        return 2
+
+    def bounds(self) -> tuple[float, float]:
+        return -1.0, 1.0
+
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return (self.layout.goals - positions) / self._scale
+
+
+class OneHotPositionEncoder(ObservationEncoder):
+    """One-hot cell index per robot: a tabular state inside a network."""
+
+    def features_per_robot(self) -> int:
+        return int(self.layout.blocked.size)
+
+    def bounds(self) -> tuple[float, float]:
+        return 0.0, 1.0
+
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        n = len(positions)
+        features = np.zeros((n, self.layout.blocked.size), dtype=np.float32)
+        features[np.arange(n), positions[:, 0] * self.layout.blocked.shape[1] + positions[:, 1]] = 1.0
+        return features
+
+
+class LocalWindowEncoder(ObservationEncoder):
+    """What a robot's sensors would see around it, plus where its goal lies.
+
+    :param radius: the window spans ``2 * radius + 1`` cells each way.
+    """
+
+    def __init__(self, layout: GridLayout, time_feature: bool = False, radius: int = 2) -> None:
+        if radius < 1:
+            raise ValueError(f"window radius must be at least 1, got {radius}")
+        self.radius = radius
+        self._relative = RelativeGoalEncoder(layout)
+        self._walls = np.pad(layout.blocked, radius, constant_values=True)
+        if layout.reservations is not None:
+            held = layout.reservations.holder != -1
+            self._reserved = np.pad(held, ((0, 0), (radius, radius), (radius, radius)), constant_values=False)
+        else:
+            self._reserved = None
+        super().__init__(layout, time_feature)
+
+    def features_per_robot(self) -> int:
+        return 3 * (2 * self.radius + 1) ** 2 + 2
+
+    def bounds(self) -> tuple[float, float]:
+        return -1.0, 1.0
+
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        size = 2 * self.radius + 1
+        occupied = np.zeros_like(self._walls)
+        occupied[positions[:, 0] + self.radius, positions[:, 1] + self.radius] = True
+        if self._reserved is not None:
+            reserved = self._reserved[min(t + 1, len(self._reserved) - 1)]
+        else:
+            reserved = np.zeros_like(self._walls)
+        relative = self._relative.robot_features(positions, t)
+        features = np.empty((len(positions), self.features_per_robot()), dtype=np.float32)
+        for i, (row, col) in enumerate(positions):
+            window = np.s_[row : row + size, col : col + size]
+            others = occupied[window].copy()
+            others[self.radius, self.radius] = False
+            features[i, :-2] = np.concatenate(
+                [self._walls[window].ravel(), others.ravel(), reserved[window].ravel()]
+            )
+        features[:, -2:] = relative
+        return features
+
+
+ENCODERS: dict[str, type[ObservationEncoder]] = {
+    "relative": RelativeGoalEncoder,
+    "onehot": OneHotPositionEncoder,
+    "window": LocalWindowEncoder,
+}
+
+
+def make_encoder(
+    name: str, layout: GridLayout, time_feature: bool = False, **kwargs: Any
+) -> ObservationEncoder:
+    try:
+        encoder_class = ENCODERS[name]
+    except KeyError:
+        raise ValueError(f"unknown observation {name!r}; choose one of {', '.join(ENCODERS)}") from None
+    return encoder_class(layout, time_feature, **kwargs)

@@ -1,0 +1,59 @@
+"""One robot alone on the grid: the decentralized stage of DCTE.
+
+===================  =========================================================================
+action space         ``Discrete(4)``: 0 up (row - 1), 1 down (row + 1), 2 left (col - 1),
+                     3 right (col + 1)
+observation space    ``Box(float32)`` from the encoder named by ``observation`` (default
+                     ``onehot``; ``relative`` is the paper-like one; see
+                     :mod:`dcte_sb3.envs.observations`)
+rewards (paper)      +1 reaching the goal; 0 a move into free space; -1 a collision with an
+                     obstacle, the map edge, a static reserved cell or a space-time reservation
+                     (the robot stays where it was); -1 stepping back onto the start cell
+termination          at the goal, or at a collision when ``terminate_on_collision`` (default)
+truncation           after ``max_episode_steps`` (default 2 x shortest distance + 10)
+info                 ``positions``, ``t``, ``at_goal``, ``collided``, ``is_success``
+===================  =========================================================================
+
+Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
+
+:param observation: encoder name, ``onehot`` | ``relative`` | ``window``.
+:param observation_kwargs: extra encoder arguments, e.g. ``{"radius": 3}`` for ``window``.
+:param time_feature: append the elapsed fraction of the step limit to the observation.
+:param max_episode_steps: step limit of an episode.
+:param terminate_on_collision: end the episode at a collision; else the robot stays in place.
+:param reward_shaping: add potential-based shaping ``F = shaping_gamma * Phi(s') - Phi(s)`` with
+    ``Phi = -(shortest distance to the goal) / (largest distance on the map)`` and ``Phi = 0`` in
+    every terminal state. For such an F, Ng, Harada and Russell (1999) show that every policy's
+    value shifts by ``-Phi(s)`` alone, so the optimal policy is unchanged, provided
+    ``shaping_gamma`` equals the agent's gamma and truncated episodes bootstrap (SB3's replay
+    buffers do, via ``TimeLimit.truncated``). Normalising keeps F within the paper's reward scale.
+:param shaping_gamma: the discount used in F; set it to the agent's gamma.
+:param goal_reward, move_reward, collision_reward, return_to_start_reward: the paper's +1, 0,
+    -1, -1, for ablations.
+:param static_reserved: cells that count as obstacles (a bool mask or a list of cells): the paper
+    turns confirmed paths and a safety margin around them into obstacles.
+:param reservations: :class:`~dcte_sb3.envs.SpaceTimeReservations`, cells taken at given steps.
+:param start_time: absolute step at reset, to align with the reservations.
+:param render_mode: ``ansi`` or ``rgb_array``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.world.grid import Cell
+
+
+class SingleRobotGridEnv(GridWorldEnv):
+    """One robot from ``start`` to ``goal`` on ``grid`` (True = obstacle); see the module docstring."""
+
+    def __init__(self, grid: object, start: Cell, goal: Cell, **options: Any) -> None:
+        super().__init__(grid, [start], [goal], **options)
+        self.action_space = spaces.Discrete(4)
+
+    def robot_moves(self, action: int) -> np.ndarray:
+        return np.array([action], dtype=np.int64)

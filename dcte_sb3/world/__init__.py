@@ -1,0 +1,27 @@
+"""The world: grids, scenarios and their loaders (YAML and MovingAI)."""
+
+from dcte_sb3.world.errors import ScenarioError
+from dcte_sb3.world.grid import ACTION_NAMES, MOVES, STOP, Cell, distance_map
+from dcte_sb3.world.scenario import (
+    ObstacleEvent,
+    Robot,
+    Scenario,
+    bundled_scenarios,
+    load_scenario,
+    make_scenario,
+)
+
+__all__ = [
+    "ACTION_NAMES",
+    "MOVES",
+    "STOP",
+    "Cell",
+    "ObstacleEvent",
+    "Robot",
+    "Scenario",
+    "ScenarioError",
+    "bundled_scenarios",
+    "distance_map",
+    "load_scenario",
+    "make_scenario",
+]

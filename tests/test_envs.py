@@ -1,0 +1,319 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import dcte_sb3  # noqa: F401  (registers the env ids)
+from dcte_sb3.envs import (
+    JointActionGridEnv,
+    SingleRobotGridEnv,
+    SpaceTimeReservations,
+    encode_joint_action,
+    path_footprint,
+)
+
+UP, DOWN, LEFT, RIGHT, STOP = range(5)
+
+
+def joint(*actions):
+    return encode_joint_action(actions)
+
+
+def single(grid=None, start=(0, 0), goal=(0, 3), **options):
+    grid = np.zeros((3, 4), dtype=bool) if grid is None else grid
+    env = SingleRobotGridEnv(grid, start, goal, **options)
+    env.reset(seed=0)
+    return env
+
+
+# --- spaces and checkers ---------------------------------------------------------------------
+@pytest.mark.parametrize("observation", ["onehot", "relative", "window"])
+@pytest.mark.parametrize("time_feature", [False, True])
+def test_envs_pass_gymnasium_and_sb3_checkers(paper3, observation, time_feature):
+    options = {"observation": observation, "time_feature": time_feature, "reward_shaping": True}
+    for env in (paper3.single_robot_env(1, **options), paper3.joint_env([0, 2], **options)):
+        gymnasium_check_env(env, skip_render_check=False)
+        sb3_check_env(env, warn=True)
+
+
+def test_registered_ids_make_the_envs(paper3):
+    env = gym.make("dcte/SingleRobotGrid-v0", grid=paper3.grid, start=(0, 4), goal=(9, 4))
+    assert isinstance(env.unwrapped, SingleRobotGridEnv) and env.action_space.n == 4
+    env = gym.make("dcte/JointActionGrid-v0", grid=paper3.grid, starts=paper3.starts, goals=paper3.goals)
+    assert isinstance(env.unwrapped, JointActionGridEnv) and env.action_space.n == 125
+
+
+def test_observation_shapes(paper3):
+    cells = paper3.grid.size
+    assert paper3.single_robot_env(0).observation_space.shape == (cells,)
+    assert paper3.joint_env().observation_space.shape == (3 * cells,)
+    assert paper3.joint_env(observation="relative").observation_space.shape == (6,)
+    window = paper3.joint_env([0, 1], observation="window", observation_kwargs={"radius": 1})
+    assert window.observation_space.shape == (2 * (3 * 9 + 2),)
+    assert paper3.single_robot_env(0, time_feature=True).observation_space.shape == (cells + 1,)
+
+
+def test_relative_observation_is_goal_minus_position():
+    env = single(observation="relative")
+    obs, *_ = env.step(DOWN)
+    np.testing.assert_allclose(obs, [(0 - 1) / 2, (3 - 0) / 3])
+
+
+def test_onehot_marks_the_cell():
+    env = single()
+    obs, *_ = env.step(RIGHT)
+    assert obs.sum() == 1 and obs[0 * 4 + 1] == 1
+
+
+def test_window_sees_walls_robots_and_reservations():
+    grid = np.zeros((3, 3), dtype=bool)
+    grid[0, 1] = True
+    reservations = SpaceTimeReservations.from_cells([(1, (1, 1))], grid.shape)
+    env = JointActionGridEnv(
+        grid, [(0, 0), (2, 0)], [(2, 2), (0, 2)], observation="window",
+        observation_kwargs={"radius": 1}, reservations=reservations,
+    )
+    obs, _ = env.reset(seed=0)
+    window = obs[: 3 * 9].reshape(3, 3, 3)
+    walls, robots, reserved = window
+    # robot 1 at (0, 0): the row above and the column left are off the map; (0, 1) is an obstacle
+    np.testing.assert_array_equal(walls, [[1, 1, 1], [1, 0, 1], [1, 0, 0]])
+    assert robots.sum() == 0  # robot 2 at (2, 0) is outside robot 1's radius-1 window
+    assert reserved[2, 2] == 1 and reserved.sum() == 1  # (1, 1) is reserved at step 1
+
+
+# --- rewards ---------------------------------------------------------------------------------
+def test_free_move_is_zero_and_goal_is_plus_one():
+    env = single()
+    rewards = []
+    for _ in range(3):
+        _, reward, terminated, truncated, info = env.step(RIGHT)
+        rewards.append(reward)
+    assert rewards == [0.0, 0.0, 1.0]
+    assert terminated and not truncated and info["is_success"]
+
+
+@pytest.mark.parametrize(("start", "action"), [((0, 0), UP), ((0, 0), LEFT), ((2, 3), DOWN), ((2, 3), RIGHT)])
+def test_map_edge_is_a_collision(start, action):
+    env = single(start=start, goal=(1, 1))
+    _, reward, terminated, _, info = env.step(action)
+    assert reward == -1.0 and terminated and info["collided"].tolist() == [True]
+    assert env.positions.tolist() == [list(start)]
+
+
+def test_obstacle_is_a_collision_and_need_not_terminate():
+    grid = np.zeros((3, 4), dtype=bool)
+    grid[0, 1] = True
+    env = single(grid, terminate_on_collision=False)
+    _, reward, terminated, _, _ = env.step(RIGHT)
+    assert reward == -1.0 and not terminated
+    assert env.positions.tolist() == [[0, 0]]
+
+
+def test_returning_to_start_is_minus_one():
+    env = single()
+    env.step(RIGHT)
+    _, reward, terminated, _, _ = env.step(LEFT)
+    assert reward == -1.0 and not terminated
+
+
+def test_truncation_at_step_limit():
+    env = single(max_episode_steps=3)
+    results = [env.step(DOWN if i % 2 == 0 else UP) for i in range(3)]
+    assert [r[3] for r in results] == [False, False, True]
+    assert not any(r[2] for r in results)
+
+
+def test_default_step_limit_scales_with_distance():
+    assert single().max_episode_steps == 2 * 3 + 10
+
+
+def test_reward_values_are_configurable():
+    env = single(goal_reward=10.0, move_reward=-0.1)
+    assert env.step(RIGHT)[1] == pytest.approx(-0.1)
+
+
+# --- robot-robot collisions in the joint env -------------------------------------------------
+def make_joint(starts, goals, shape=(3, 4), **options):
+    env = JointActionGridEnv(np.zeros(shape, dtype=bool), starts, goals, **options)
+    env.reset(seed=0)
+    return env
+
+
+def test_vertex_conflict():
+    env = make_joint([(0, 0), (0, 2)], [(2, 0), (2, 2)])
+    _, reward, terminated, _, info = env.step(joint(RIGHT, LEFT))  # both into (0, 1)
+    assert reward == -2.0 and terminated
+    assert info["collided"].tolist() == [True, True]
+    assert env.positions.tolist() == [[0, 0], [0, 2]]
+
+
+def test_swap_conflict():
+    env = make_joint([(0, 0), (0, 1)], [(0, 3), (2, 0)])
+    _, reward, terminated, _, info = env.step(joint(RIGHT, LEFT))
+    assert reward == -2.0 and terminated and info["collided"].all()
+
+
+def test_following_is_not_a_conflict():
+    env = make_joint([(0, 0), (0, 1)], [(2, 3), (0, 3)])
+    _, reward, terminated, _, info = env.step(joint(RIGHT, RIGHT))
+    assert reward == 0.0 and not terminated and not info["collided"].any()
+
+
+def test_undone_moves_cascade_without_termination():
+    # robot 1 moves into robot 2's cell; robot 2 is blocked by the edge and stays; robot 3
+    # moves into robot 1's old cell, so undoing robot 1 must also undo robot 3.
+    env = make_joint([(0, 1), (0, 2), (1, 1)], [(2, 0), (2, 2), (2, 3)], terminate_on_collision=False)
+    _, reward, terminated, _, info = env.step(joint(RIGHT, UP, UP))
+    assert not terminated
+    assert info["collided"].tolist() == [True, True, True]
+    assert reward == -3.0
+    assert env.positions.tolist() == [[0, 1], [0, 2], [1, 1]]
+
+
+def test_robot_at_goal_stays_and_blocks():
+    env = make_joint([(0, 0), (1, 2)], [(0, 1), (0, 3)])
+    _, reward, terminated, _, info = env.step(joint(RIGHT, STOP))
+    assert reward == 1.0 and info["at_goal"].tolist() == [True, False]
+    _, reward, *_ = env.step(joint(DOWN, STOP))  # robot 1 is parked: its move is ignored
+    assert env.positions.tolist()[0] == [0, 1] and reward == 0.0
+    _, reward, terminated, _, info = env.step(joint(STOP, LEFT))
+    _, reward, terminated, _, info = env.step(joint(STOP, UP))  # robot 2 into the parked robot 1
+    assert reward == -2.0 and terminated
+
+
+def test_episode_ends_when_all_robots_arrive():
+    env = make_joint([(0, 0), (2, 3)], [(0, 1), (2, 2)])
+    _, reward, terminated, _, info = env.step(joint(RIGHT, LEFT))
+    assert reward == 2.0 and terminated and info["is_success"]
+
+
+def test_joint_return_to_start_counts_per_robot():
+    env = make_joint([(0, 0), (2, 0)], [(0, 3), (2, 3)])
+    env.step(joint(RIGHT, RIGHT))
+    _, reward, *_ = env.step(joint(LEFT, LEFT))
+    assert reward == -2.0
+
+
+# --- reserved cells --------------------------------------------------------------------------
+def test_static_reserved_cells_are_obstacles():
+    env = single(static_reserved=[(0, 1)])
+    _, reward, terminated, *_ = env.step(RIGHT)
+    assert reward == -1.0 and terminated
+    mask = np.zeros((3, 4), dtype=bool)
+    mask[1, 0] = True
+    env = single(static_reserved=mask)
+    assert env.step(DOWN)[1] == -1.0
+
+
+def test_space_time_reservation_blocks_only_its_step():
+    reservations = SpaceTimeReservations.from_cells([(1, (0, 1))], (3, 4))
+    env = single(reservations=reservations, terminate_on_collision=False)
+    assert env.step(RIGHT)[1] == -1.0  # (0, 1) is taken at step 1
+    assert env.step(RIGHT)[1] == 0.0  # at step 2 it is free again
+
+
+def test_reservations_from_paths_block_swaps_and_parked_robots():
+    confirmed = [[(0, 2), (0, 1), (0, 0)]]  # a confirmed robot going left along row 0
+    reservations = SpaceTimeReservations.from_paths(confirmed, (3, 4))
+    env = single(start=(0, 1), goal=(2, 3), reservations=reservations, terminate_on_collision=False)
+    assert env.step(RIGHT)[1] == -1.0  # (0,1)->(0,2) while it goes (0,2)->(0,1): swap
+    env = single(start=(1, 0), goal=(2, 3), reservations=reservations, start_time=5)
+    _, reward, terminated, *_ = env.step(UP)  # it waits at (0, 0) forever after arriving
+    assert reward == -1.0 and terminated
+
+
+def test_start_time_aligns_with_reservations():
+    reservations = SpaceTimeReservations.from_cells([(6, (0, 1))], (3, 4))
+    assert single(reservations=reservations, start_time=5).step(RIGHT)[1] == -1.0
+    assert single(reservations=reservations, start_time=0).step(RIGHT)[1] == 0.0
+
+
+def test_from_paths_rejects_conflicting_confirmed_paths():
+    with pytest.raises(ValueError, match="both hold cell"):
+        SpaceTimeReservations.from_paths([[(0, 0), (0, 1)], [(0, 2), (0, 1)]], (3, 4))
+
+
+def test_path_footprint_with_margin():
+    mask = path_footprint([[(1, 1), (1, 2)]], (3, 4), margin=1)
+    assert mask.sum() == 2 + 6
+    assert mask[0, 1] and mask[1, 3] and not mask[0, 0]
+
+
+# --- potential-based shaping -----------------------------------------------------------------
+def test_shaping_telescopes_to_minus_the_start_potential(paper3):
+    gamma = 0.9
+    env = paper3.single_robot_env(0, reward_shaping=True, shaping_gamma=gamma)
+    plain = paper3.single_robot_env(0)
+    env.reset(seed=0)
+    plain.reset(seed=0)
+    rng = np.random.default_rng(1)
+    shaped_return = plain_return = 0.0
+    discount = 1.0
+    for _ in range(200):
+        action = int(rng.integers(4))
+        _, shaped, terminated, truncated, _ = env.step(action)
+        _, unshaped, *_ = plain.step(action)
+        shaped_return += discount * shaped
+        plain_return += discount * unshaped
+        discount *= gamma
+        if terminated or truncated:
+            break
+    assert terminated  # a random walk on paper3 collides long before the step limit
+    start_potential = -env._distances[0][0, 4] / env._potential_scale[0]
+    assert shaped_return - plain_return == pytest.approx(-start_potential)
+
+
+def test_shaping_rewards_progress(paper3):
+    env = paper3.single_robot_env(0, reward_shaping=True)
+    env.reset(seed=0)
+    toward, *_ = env.step(DOWN)[1:2]
+    env.reset(seed=0)
+    away = env.step(RIGHT)[1]
+    assert toward > 0 > away
+
+
+# --- constructor errors ----------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"start": (5, 0)}, "robot 1 start .* out of bounds"),
+        ({"goal": (1, 1)}, "robot 1 goal .* obstacle"),
+        ({"observation": "pixels"}, "unknown observation 'pixels'"),
+        ({"max_episode_steps": 0}, "max_episode_steps must be positive"),
+        ({"render_mode": "human"}, "render_mode must be one of"),
+        ({"static_reserved": [(9, 9)]}, "out of bounds"),
+        ({"shaping_gamma": 0.0}, "shaping_gamma"),
+    ],
+)
+def test_constructor_errors(kwargs, message):
+    grid = np.zeros((3, 4), dtype=bool)
+    grid[1, 1] = True
+    arguments = {"start": (0, 0), "goal": (2, 3)} | kwargs
+    with pytest.raises(ValueError, match=message):
+        SingleRobotGridEnv(grid, **arguments)
+
+
+def test_unreachable_goal_is_refused():
+    grid = np.zeros((3, 3), dtype=bool)
+    grid[:, 1] = True
+    with pytest.raises(ValueError, match="unreachable"):
+        SingleRobotGridEnv(grid, (0, 0), (0, 2))
+    with pytest.raises(ValueError, match="share a start"):
+        JointActionGridEnv(np.zeros((3, 3), dtype=bool), [(0, 0), (0, 0)], [(2, 2), (2, 1)])
+
+
+def test_invalid_action_is_refused():
+    with pytest.raises(ValueError, match="not in Discrete"):
+        single().step(4)
+
+
+def test_render_modes(paper3):
+    text = paper3.joint_env(render_mode="ansi")
+    text.reset(seed=0)
+    frame = text.render()
+    assert frame.splitlines()[0] == "....1....." and "t=0" in frame
+    image = paper3.joint_env(render_mode="rgb_array")
+    image.reset(seed=0)
+    assert image.render().shape == (120, 120, 3)
