@@ -242,7 +242,8 @@ def test_path_footprint_with_margin():
 
 
 # --- potential-based shaping -----------------------------------------------------------------
-def test_shaping_telescopes_to_minus_the_start_potential(paper3):
+def test_exact_shaping_telescopes(paper3):
+    """With shaping_gamma = gamma the discounted shaping sum is gamma**T * Phi(s_T) - Phi(s_0)."""
     gamma = 0.9
     env = paper3.single_robot_env(0, reward_shaping=True, shaping_gamma=gamma)
     plain = paper3.single_robot_env(0)
@@ -261,17 +262,30 @@ def test_shaping_telescopes_to_minus_the_start_potential(paper3):
         if terminated or truncated:
             break
     assert terminated  # a random walk on paper3 collides long before the step limit
-    start_potential = -env._distances[0][0, 4] / env._potential_scale[0]
-    assert shaped_return - plain_return == pytest.approx(-start_potential)
+    final_distance = env._distances[0][tuple(env.positions[0])]
+    assert final_distance > 0  # it crashed: the crash keeps its cell's potential
+    expected = discount * -final_distance - (-9)  # robot 1 starts 9 steps from its goal
+    assert shaped_return - plain_return == pytest.approx(expected)
 
 
-def test_shaping_rewards_progress(paper3):
+def test_progress_shaping_is_plus_minus_one_per_step(paper3):
     env = paper3.single_robot_env(0, reward_shaping=True)
     env.reset(seed=0)
-    toward, *_ = env.step(DOWN)[1:2]
+    assert env.step(DOWN)[1] == 1.0  # one step closer, free move
     env.reset(seed=0)
-    away = env.step(RIGHT)[1]
-    assert toward > 0 > away
+    assert env.step(RIGHT)[1] == -1.0  # one step farther
+    env.reset(seed=0)
+    _, reward, terminated, *_ = env.step(UP)  # off the map: -1, and no shaping gain
+    assert reward == -1.0 and terminated
+
+
+def test_shaping_in_the_joint_env_sums_over_robots(paper3):
+    env = paper3.joint_env([0, 2], reward_shaping=True)
+    env.reset(seed=0)
+    # robot 1 down (closer), robot 3 up from (4, 0) (farther): +1 - 1
+    assert env.step(joint(DOWN, UP))[1] == 0.0
+    env.reset(seed=0)
+    assert env.step(joint(DOWN, RIGHT))[1] == 2.0
 
 
 # --- constructor errors ----------------------------------------------------------------------

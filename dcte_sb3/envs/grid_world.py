@@ -50,7 +50,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         max_episode_steps: int | None = None,
         terminate_on_collision: bool = True,
         reward_shaping: bool = False,
-        shaping_gamma: float = 0.99,
+        shaping_gamma: float = 1.0,
         goal_reward: float = GOAL_REWARD,
         move_reward: float = MOVE_REWARD,
         collision_reward: float = COLLISION_REWARD,
@@ -100,11 +100,6 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self.reservations = reservations
         self.start_time = int(start_time)
         self.render_mode = render_mode
-        # Normalising each robot's potential by its map's largest distance keeps shaping terms
-        # within [-1, 1] per robot, the scale of the paper's rewards.
-        finite = np.where(self._distances == UNREACHABLE, 0, self._distances)
-        self._potential_scale = np.maximum(finite.reshape(self.n_robots, -1).max(axis=1), 1).astype(np.float64)
-
         self.layout = GridLayout(
             blocked=self.blocked,
             starts=self.starts,
@@ -201,8 +196,9 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
         reward = float(rewards.sum())
         if self.reward_shaping:
-            next_potential = 0.0 if terminated else self._potential(new)
-            reward += self.shaping_gamma * next_potential - self._potential(old)
+            # Zero potential at the goal only: a crash keeps the potential of the cell the robot
+            # stopped in, so crashing far from the goal cannot pay.
+            reward += self.shaping_gamma * self._potential(new) - self._potential(old)
 
         self._positions = new
         self._at_goal = at_goal
@@ -240,7 +236,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
     def _potential(self, positions: np.ndarray) -> float:
         distances = self._distances[np.arange(self.n_robots), positions[:, 0], positions[:, 1]]
-        return float(-(distances / self._potential_scale).sum())
+        return float(-distances.sum())
 
     def _observation(self) -> np.ndarray:
         return self.encoder.encode(self._positions, self._t)

@@ -22,12 +22,21 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
 :param max_episode_steps: step limit of an episode.
 :param terminate_on_collision: end the episode at a collision; else the robot stays in place.
 :param reward_shaping: add potential-based shaping ``F = shaping_gamma * Phi(s') - Phi(s)`` with
-    ``Phi = -(shortest distance to the goal) / (largest distance on the map)`` and ``Phi = 0`` in
-    every terminal state. For such an F, Ng, Harada and Russell (1999) show that every policy's
-    value shifts by ``-Phi(s)`` alone, so the optimal policy is unchanged, provided
-    ``shaping_gamma`` equals the agent's gamma and truncated episodes bootstrap (SB3's replay
-    buffers do, via ``TimeLimit.truncated``). Normalising keeps F within the paper's reward scale.
-:param shaping_gamma: the discount used in F; set it to the agent's gamma.
+    ``Phi = -(shortest-path distance to the goal)``, summed over robots; the goal has ``Phi = 0``
+    and a crash keeps the potential of the cell where the robot stopped (a zero potential there
+    would pay for crashing far from the goal). Why the optimum stays a shortest path:
+    with ``shaping_gamma`` equal to the agent's gamma, every return shifts by ``-Phi(s0)`` plus
+    ``gamma**T * Phi(s_T)``, which is zero at the goal and only lowers crash returns, so the
+    optimal policy is unchanged (Ng, Harada and Russell, 1999; truncated episodes must bootstrap,
+    as SB3's replay buffers do through ``TimeLimit.truncated``). With the default
+    ``shaping_gamma=1``, F is +1 per step that brings a robot closer and -1 per step away (BFS
+    distances of neighbouring cells differ by exactly one); a shortest path earns the largest F
+    at every step and the goal reward at the earliest step, so it is still optimal for one robot,
+    and for several robots the undiscounted shaped return differs from the paper's by the
+    constant ``-Phi(s0)``. The exact form keeps DQN's action gaps as small as in the sparse task
+    (about ``gamma**d * (1 - gamma**2)`` at distance d); the default makes them about 2, which is
+    why the tuned preset uses it (see ``benchmarks/``).
+:param shaping_gamma: the discount used in F: the agent's gamma for exact invariance, or 1.
 :param goal_reward, move_reward, collision_reward, return_to_start_reward: the paper's +1, 0,
     -1, -1, for ablations.
 :param static_reserved: cells that count as obstacles (a bool mask or a list of cells): the paper

@@ -1,0 +1,152 @@
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from scipy.stats import chisquare
+
+from dcte_sb3 import PrioritizedReplayBuffer
+
+OBS = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+ACT = spaces.Discrete(4)
+SIGNIFICANCE = 0.001  # chance that a correct sampler fails the chi-square test below
+
+
+def make_buffer(size=16, n_envs=1, **kwargs):
+    return PrioritizedReplayBuffer(size, OBS, ACT, device="cpu", n_envs=n_envs, **kwargs)
+
+
+def fill(buffer, steps, timeout_at=None):
+    """Add ``steps`` vector steps; transition (step, env) has reward 10 * step + env."""
+    n = buffer.n_envs
+    for step in range(steps):
+        obs = np.full((n, 3), step, dtype=np.float32) / 100
+        rewards = 10.0 * step + np.arange(n)
+        dones = np.zeros(n)
+        infos = [{} for _ in range(n)]
+        if timeout_at is not None and step == timeout_at:
+            dones[:] = 1.0
+            infos = [{"TimeLimit.truncated": env % 2 == 0} for env in range(n)]
+        buffer.add(obs, obs + 0.01, np.arange(n) % 4, rewards, dones, infos)
+
+
+@pytest.mark.parametrize("n_envs", [1, 4])
+def test_sample_shapes(n_envs):
+    buffer = make_buffer(size=32, n_envs=n_envs)
+    fill(buffer, 5)
+    batch = buffer.sample(7)
+    assert batch.observations.shape == (7, 3) and batch.next_observations.shape == (7, 3)
+    assert batch.actions.shape == (7, 1)
+    for field in (batch.rewards, batch.dones, batch.weights):
+        assert field.shape == (7, 1) and field.dtype == th.float32
+    assert batch.indices.shape == (7,) and batch.indices.dtype == np.int64
+    assert batch.discounts is None
+    assert batch._fields[:5] == ("observations", "actions", "next_observations", "dones", "rewards")
+
+
+def test_every_env_is_sampled_and_fields_stay_aligned():
+    buffer = make_buffer(size=32, n_envs=4)
+    fill(buffer, 6)
+    batch = buffer.sample(400)
+    step, env = np.divmod(batch.indices, 4)
+    assert set(env.tolist()) == {0, 1, 2, 3}
+    np.testing.assert_allclose(batch.rewards.numpy().ravel(), 10.0 * step + env)
+    np.testing.assert_allclose(batch.observations.numpy()[:, 0], step / 100, rtol=1e-6)
+    np.testing.assert_array_equal(batch.actions.numpy().ravel(), env % 4)
+
+
+def test_timeouts_are_not_terminal():
+    buffer = make_buffer(size=32, n_envs=4)
+    fill(buffer, 4, timeout_at=2)
+    batch = buffer.sample(2000)
+    step, env = np.divmod(batch.indices, 4)
+    dones = batch.dones.numpy().ravel()
+    np.testing.assert_array_equal(dones, ((step == 2) & (env % 2 == 1)).astype(np.float32))
+
+
+def test_sampling_frequencies_are_proportional_to_priority():
+    np.random.seed(0)
+    buffer = make_buffer(size=8, alpha=1.0)
+    fill(buffer, 5)
+    td_errors = np.array([1.0, 2.0, 3.0, 4.0, 10.0])
+    buffer.update_priorities(np.arange(5), td_errors)
+    counts = np.zeros(5)
+    for _ in range(200):
+        counts += np.bincount(buffer.sample(32).indices, minlength=5)
+    expected = (td_errors + buffer.epsilon) / (td_errors + buffer.epsilon).sum() * counts.sum()
+    assert chisquare(counts, expected).pvalue > SIGNIFICANCE
+    # and a uniform sampler would fail the same test
+    assert chisquare(counts, np.full(5, counts.sum() / 5)).pvalue < SIGNIFICANCE
+
+
+def test_alpha_flattens_priorities():
+    buffer = make_buffer(size=8, alpha=0.5)
+    fill(buffer, 2)
+    buffer.update_priorities(np.array([0, 1]), np.array([4.0, 16.0]))
+    np.testing.assert_allclose(buffer.tree.priorities[:2], np.sqrt([4.0, 16.0] + np.array(buffer.epsilon)))
+
+
+def test_importance_sampling_weights_formula():
+    buffer = make_buffer(size=8, alpha=1.0, beta0=0.5)
+    fill(buffer, 4)
+    buffer.update_priorities(np.arange(4), np.array([1.0, 2.0, 3.0, 6.0]))
+    batch = buffer.sample(64)
+    priorities = buffer.tree.priorities[:4]
+    probabilities = priorities / priorities.sum()
+    raw = (4 * probabilities[batch.indices]) ** -0.5
+    np.testing.assert_allclose(batch.weights.numpy().ravel(), raw / raw.max(), rtol=1e-6)
+    assert batch.weights.max() == pytest.approx(1.0)
+
+
+def test_new_transitions_get_the_maximum_priority():
+    buffer = make_buffer(size=8, alpha=1.0)
+    fill(buffer, 2)
+    buffer.update_priorities(np.array([0, 1]), np.array([5.0, 0.5]))
+    fill(buffer, 1)
+    assert buffer.tree.priorities[2] == pytest.approx(5.0 + buffer.epsilon)
+
+
+def test_wrap_around_overwrites_oldest_priorities():
+    buffer = make_buffer(size=4, n_envs=2)  # SB3 divides: 2 slots per env
+    fill(buffer, 3)
+    assert buffer.full and buffer.n_transitions == 4
+    assert (buffer.tree.priorities > 0).all()
+
+
+def test_beta_annealing():
+    buffer = make_buffer(beta0=0.4, final_beta=1.0)
+    buffer.anneal_beta(0.0)
+    assert buffer.beta == pytest.approx(0.4)
+    buffer.anneal_beta(0.5)
+    assert buffer.beta == pytest.approx(0.7)
+    buffer.anneal_beta(2.0)
+    assert buffer.beta == pytest.approx(1.0)
+
+
+def test_priority_update_accepts_tensors():
+    buffer = make_buffer(alpha=1.0)
+    fill(buffer, 3)
+    buffer.update_priorities(np.array([2]), th.tensor([[7.0]]))
+    assert buffer.tree.priorities[2] == pytest.approx(7.0 + buffer.epsilon)
+
+
+def test_reset_clears_priorities():
+    buffer = make_buffer()
+    fill(buffer, 3)
+    buffer.reset()
+    assert buffer.n_transitions == 0 and buffer.tree.total == 0.0
+    with pytest.raises(ValueError, match="empty"):
+        buffer.sample(4)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"optimize_memory_usage": True}, "does not support optimize_memory_usage"),
+        ({"alpha": -0.1}, "alpha"),
+        ({"beta0": 1.5}, "beta0"),
+        ({"epsilon": 0.0}, "epsilon"),
+    ],
+)
+def test_bad_arguments(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        make_buffer(**kwargs)

@@ -1,0 +1,79 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dcte_sb3.rl import SumTree
+
+priorities = st.floats(0.0, 100.0, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def tree_operations(draw):
+    capacity = draw(st.integers(1, 40))
+    updates = draw(
+        st.lists(
+            st.tuples(
+                st.lists(st.integers(0, capacity - 1), min_size=1, max_size=8),
+                st.lists(priorities, min_size=8, max_size=8),
+            ),
+            min_size=1,
+            max_size=12,
+        )
+    )
+    return capacity, updates
+
+
+@settings(max_examples=200, deadline=None)
+@given(tree_operations(), st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=1, max_size=20))
+def test_sum_tree_matches_brute_force(operations, fractions):
+    capacity, updates = operations
+    tree = SumTree(capacity)
+    reference = np.zeros(capacity)
+    for indices, values in updates:
+        values = values[: len(indices)]
+        tree.update(np.array(indices), np.array(values))
+        for index, value in zip(indices, values):  # last write wins, as documented
+            reference[index] = value
+        np.testing.assert_allclose(tree.priorities, reference)
+        assert tree.total == pytest.approx(reference.sum(), rel=1e-12, abs=1e-12)
+    if reference.sum() == 0:
+        with pytest.raises(ValueError):
+            tree.find(np.array([0.0]))
+        return
+    values = np.array(fractions) * reference.sum()
+    found = tree.find(values)
+    cumulative = np.cumsum(reference)
+    expected = np.searchsorted(cumulative, values, side="right")
+    # Within rounding of the prefix sums the found leaf is the brute-force one, and never empty.
+    assert (reference[found] > 0).all()
+    close = np.isclose(values, cumulative[np.clip(expected, 0, capacity - 1)]) | np.isclose(
+        values, np.concatenate([[0.0], cumulative])[np.clip(expected, 0, capacity)]
+    )
+    assert ((found == expected) | close).all()
+
+
+def test_find_never_returns_zero_priority_leaves():
+    tree = SumTree(5)
+    tree.update(np.array([1, 3]), np.array([2.0, 1.0]))
+    values = np.linspace(0.0, tree.total, 1001)  # includes both ends
+    found = tree.find(values)
+    assert set(found.tolist()) == {1, 3}
+
+
+def test_non_power_of_two_capacity_and_int64_indices():
+    tree = SumTree(3_000_001)
+    index = np.array([3_000_000], dtype=np.int64)
+    tree.update(index, np.array([5.0]))
+    assert tree.total == 5.0
+    assert tree.find(np.array([4.9])).tolist() == [3_000_000]
+    assert tree.find(np.array([4.9])).dtype == np.int64
+
+
+@pytest.mark.parametrize(
+    ("indices", "values", "error"),
+    [([5], [1.0], IndexError), ([-1], [1.0], IndexError), ([0], [-1.0], ValueError), ([0], [np.nan], ValueError)],
+)
+def test_bad_updates(indices, values, error):
+    with pytest.raises(error):
+        SumTree(5).update(np.array(indices), np.array(values))
