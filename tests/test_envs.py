@@ -175,7 +175,7 @@ def test_undone_moves_cascade_without_termination():
 def test_robot_at_goal_stays_and_blocks():
     env = make_joint([(0, 0), (1, 2)], [(0, 1), (0, 3)])
     _, reward, terminated, _, info = env.step(joint(RIGHT, STOP))
-    assert reward == 1.0 and info["at_goal"].tolist() == [True, False]
+    assert reward == 1.0 and env.at_goal.tolist() == [True, False]
     _, reward, *_ = env.step(joint(DOWN, STOP))  # robot 1 is parked: its move is ignored
     assert env.positions.tolist()[0] == [0, 1] and reward == 0.0
     _, reward, terminated, _, info = env.step(joint(STOP, LEFT))

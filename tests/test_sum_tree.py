@@ -42,7 +42,8 @@ def test_sum_tree_matches_brute_force(operations, fractions):
             tree.find(np.array([0.0]))
         return
     values = np.array(fractions) * reference.sum()
-    found = tree.find(values)
+    found, found_priorities = tree.find(values)
+    np.testing.assert_array_equal(found_priorities, reference[found])
     cumulative = np.cumsum(reference)
     expected = np.searchsorted(cumulative, values, side="right")
     # Within rounding of the prefix sums the found leaf is the brute-force one, and never empty.
@@ -57,7 +58,7 @@ def test_find_never_returns_zero_priority_leaves():
     tree = SumTree(5)
     tree.update(np.array([1, 3]), np.array([2.0, 1.0]))
     values = np.linspace(0.0, tree.total, 1001)  # includes both ends
-    found = tree.find(values)
+    found, _ = tree.find(values)
     assert set(found.tolist()) == {1, 3}
 
 
@@ -66,8 +67,8 @@ def test_non_power_of_two_capacity_and_int64_indices():
     index = np.array([3_000_000], dtype=np.int64)
     tree.update(index, np.array([5.0]))
     assert tree.total == 5.0
-    assert tree.find(np.array([4.9])).tolist() == [3_000_000]
-    assert tree.find(np.array([4.9])).dtype == np.int64
+    found, priorities = tree.find(np.array([4.9]))
+    assert found.tolist() == [3_000_000] and found.dtype == np.int64 and priorities.tolist() == [5.0]
 
 
 @pytest.mark.parametrize(

@@ -112,7 +112,10 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             observation, self.layout, time_feature, **(observation_kwargs or {})
         )
         self.observation_space = self.encoder.observation_space
+        # Obstacles and reserved cells with a one-cell border of wall: the map edge needs no test.
+        self._walls = np.pad(self.blocked, 1, constant_values=True)
         self._positions = self.starts.copy()
+        self._current_potential = self._potential(self._positions)
         self._at_goal = np.zeros(self.n_robots, dtype=bool)
         self._t = self.start_time
         self._elapsed = 0
@@ -159,19 +162,19 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         super().reset(seed=seed)
         self._positions = self.starts.copy()
         self._at_goal = (self._positions == self.goals).all(axis=1)
+        self._current_potential = self._potential(self._positions)
         self._t = self.start_time
         self._elapsed = 0
         return self._observation(), self._info(np.zeros(self.n_robots, dtype=bool))
 
     def step(self, action: int | np.integer) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
-        if not self.action_space.contains(action):
+        action = int(action)
+        if not 0 <= action < self.action_space.n:
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         old = self._positions
-        new = old + MOVES[self.robot_moves(int(action))] * ~self._at_goal[:, None]
+        new = old + MOVES[self.robot_moves(action)] * ~self._at_goal[:, None]
 
-        outside = ((new < 0) | (new >= self.grid.shape)).any(axis=1)
-        inside = np.clip(new, 0, np.array(self.grid.shape) - 1)
-        collided = outside | self.blocked[inside[:, 0], inside[:, 1]]
+        collided = self._walls[new[:, 0] + 1, new[:, 1] + 1]
         new[collided] = old[collided]
         # Undoing one robot's move can block another that moved into its old cell, so repeat
         # until no moving robot clashes; every pass undoes at least one move.
@@ -198,7 +201,9 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         if self.reward_shaping:
             # Zero potential at the goal only: a crash keeps the potential of the cell the robot
             # stopped in, so crashing far from the goal cannot pay.
-            reward += self.shaping_gamma * self._potential(new) - self._potential(old)
+            next_potential = self._potential(new)
+            reward += self.shaping_gamma * next_potential - self._current_potential
+            self._current_potential = next_potential
 
         self._positions = new
         self._at_goal = at_goal
@@ -219,6 +224,11 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     def positions(self) -> np.ndarray:
         """Current ``(row, col)`` of every robot (a copy)."""
         return self._positions.copy()
+
+    @property
+    def at_goal(self) -> np.ndarray:
+        """Which robots have reached their goals (a copy)."""
+        return self._at_goal.copy()
 
     @property
     def t(self) -> int:
@@ -242,13 +252,8 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         return self.encoder.encode(self._positions, self._t)
 
     def _info(self, collided: np.ndarray) -> dict[str, Any]:
-        return {
-            "positions": self._positions.copy(),
-            "t": self._t,
-            "at_goal": self._at_goal.copy(),
-            "collided": collided,
-            "is_success": bool(self._at_goal.all()),
-        }
+        # Kept small: SB3's DummyVecEnv deep-copies every info dict at every step.
+        return {"positions": self._positions, "collided": collided, "is_success": bool(self._at_goal.all())}
 
     def _render_text(self) -> str:
         chars = np.where(self.grid, "@", ".").astype("<U1")

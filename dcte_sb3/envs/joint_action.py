@@ -13,7 +13,7 @@ dynamics             robots that reached their goal stay there and still occupy 
                      colliding robot's move is undone
 termination          all robots at their goals, or any collision when ``terminate_on_collision``
 truncation           after ``max_episode_steps`` (default 2 x longest shortest distance + 10)
-info                 ``positions``, ``t``, ``at_goal``, ``collided`` (per robot), ``is_success``
+info                 ``positions``, ``collided`` (per robot), ``is_success`` (``env.at_goal``, ``env.t``)
 ===================  =========================================================================
 
 The options are those of :class:`~dcte_sb3.envs.SingleRobotGridEnv`; with shaping, Phi is summed

@@ -11,7 +11,7 @@ rewards (paper)      +1 reaching the goal; 0 a move into free space; -1 a collis
                      (the robot stays where it was); -1 stepping back onto the start cell
 termination          at the goal, or at a collision when ``terminate_on_collision`` (default)
 truncation           after ``max_episode_steps`` (default 2 x shortest distance + 10)
-info                 ``positions``, ``t``, ``at_goal``, ``collided``, ``is_success``
+info                 ``positions``, ``collided``, ``is_success`` (``env.at_goal`` and ``env.t`` too)
 ===================  =========================================================================
 
 Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:

@@ -123,7 +123,7 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         slot = self.pos
         super().add(obs, next_obs, action, reward, done, infos)
         indices = slot * self.n_envs + np.arange(self.n_envs, dtype=np.int64)
-        self.tree.update(indices, self.max_priority**self.alpha)
+        self.tree.write(indices, np.full(self.n_envs, self.max_priority**self.alpha))
 
     def anneal_beta(self, progress: float) -> None:
         """Set beta for training progress in [0, 1] (0 = start: ``beta0``, 1 = end: ``final_beta``)."""
@@ -136,8 +136,8 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             raise ValueError("cannot sample from an empty PrioritizedReplayBuffer")
         total = self.tree.total
         values = (np.arange(batch_size) + np.random.random(batch_size)) * (total / batch_size)
-        indices = self.tree.find(values)
-        probabilities = self.tree.get(indices) / total
+        indices, priorities = self.tree.find(values)
+        probabilities = priorities / total
         weights = (self.n_transitions * probabilities) ** -self.beta
         weights /= weights.max()
         positions, env_indices = np.divmod(indices, self.n_envs)
@@ -157,9 +157,13 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         )
 
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray | th.Tensor) -> None:
-        """Set the priorities of sampled transitions from their new TD errors."""
+        """Set the priorities of the transitions ``indices`` (as sampled) from their new TD errors."""
         if isinstance(td_errors, th.Tensor):
             td_errors = td_errors.detach().cpu().numpy()
         priorities = np.abs(np.asarray(td_errors, dtype=np.float64)).ravel() + self.epsilon
-        self.max_priority = max(self.max_priority, float(priorities.max(initial=0.0)))
-        self.tree.update(indices, priorities**self.alpha)
+        largest = float(priorities.max(initial=0.0))
+        if not np.isfinite(largest):
+            raise ValueError("TD errors must be finite to become priorities")
+        self.max_priority = max(self.max_priority, largest)
+        # A transition sampled twice in one batch has one TD error, so the unchecked write is safe.
+        self.tree.write(np.asarray(indices, dtype=np.int64), priorities**self.alpha)

@@ -1,0 +1,110 @@
+"""PER's cost and benefit: PERDQN with prioritized replay against SB3's DQN with uniform replay.
+
+    python benchmarks/per_overhead.py [--seeds 10] [--agent tuned] [--scenarios paper3 warehouse]
+
+1. Throughput: env steps per second of both on the same env and seeds, in one run, full budget
+   (no early stopping), reported as a ratio. Target: PER costs at most 15 % at batch 32.
+2. Steps to solve: env steps until the greedy rollout first reaches the goal (checked every
+   100 steps), for every single robot of each scenario over ``--seeds`` seeds, with and without PER;
+   a run that never solves counts at its budget.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import torch as th
+from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.env_util import make_vec_env
+
+from dcte_sb3.config import load_group_config
+from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.world import distance_map, load_scenario
+
+
+def uniform_factory(agent):
+    """The same agent as plain SB3 DQN with its uniform ReplayBuffer."""
+    per = model_factory(agent)
+    kwargs = dict(per.keywords)
+    kwargs.pop("replay_buffer_kwargs", None)
+
+    def make(**more):
+        return DQN(replay_buffer_class=ReplayBuffer, **kwargs, **more)
+
+    return make
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--agent", default="tuned")
+    parser.add_argument("--scenarios", nargs="+", default=["paper3", "warehouse"])
+    parser.add_argument("--throughput-steps", type=int, default=16_000)
+    parser.add_argument("--part", choices=["throughput", "solve", "all"], default="all")
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    agent = load_group_config("agent", args.agent)
+    factories = {"PERDQN + PER": model_factory(agent), "DQN (uniform)": uniform_factory(agent)}
+    print(f"machine: {platform.machine()}, {th.get_num_threads()} torch thread, Python {platform.python_version()}")
+    print(f"agent: {args.agent}, n_envs {agent.n_envs}, batch {agent.model.batch_size}\n")
+
+    if args.part in ("throughput", "all"):
+        throughput(agent, factories, args.throughput_steps)
+    if args.part in ("solve", "all"):
+        steps_to_solve(agent, factories, args.scenarios, args.seeds)
+
+
+def throughput(agent, factories, total_timesteps: int, seeds: int = 4) -> None:
+    """Time ``learn`` alone (no env or model construction), alternating which learner goes first."""
+    paper3 = load_scenario("paper3")
+    seconds = dict.fromkeys(factories, 0.0)
+    names = list(factories)
+    for seed in range(seeds):
+        for name in names if seed % 2 == 0 else names[::-1]:
+            env = make_vec_env(lambda: paper3.single_robot_env(0, **env_options(agent)), n_envs=agent.n_envs, seed=seed)
+            model = factories[name](env=env, seed=seed)
+            start = time.perf_counter()
+            model.learn(total_timesteps)
+            seconds[name] += time.perf_counter() - start
+    rates = {name: seeds * total_timesteps / spent for name, spent in seconds.items()}
+    print(f"throughput on paper3 robot 1, {seeds} seeds x {total_timesteps} steps, full budget:\n")
+    print("| learner | env steps/s |\n|---|---|")
+    for name, rate in rates.items():
+        print(f"| {name} | {rate:,.0f} |")
+    ratio = rates["PERDQN + PER"] / rates["DQN (uniform)"]
+    print(f"\nPER throughput ratio: {ratio:.3f} (cost {100 * (1 - ratio):.1f} %; target <= 15 %)\n")
+
+
+def steps_to_solve(agent, factories, scenarios: list[str], seeds: int) -> None:
+    budget = agent.single_robot_timesteps
+    print(f"steps to solve (greedy rollout reaches the goal; budget {budget}):\n")
+    print("| scenario | learner | solved | median steps | mean steps | optimal paths |\n|---|---|---|---|---|---|")
+    for scenario_name in scenarios:
+        scenario = load_scenario(scenario_name)
+        for name, factory in factories.items():
+            steps, solved, optimal = [], 0, 0
+            for robot in range(scenario.n_robots):
+                shortest = distance_map(scenario.grid, scenario.robots[robot].goal)[scenario.robots[robot].start]
+                for seed in range(seeds):
+                    result = train_on_grid(
+                        lambda: scenario.single_robot_env(robot, **env_options(agent)), factory,
+                        total_timesteps=budget, n_envs=agent.n_envs, seed=seed, check_freq=100, patience=0,
+                    )
+                    found = result.first_success_step is not None
+                    solved += found
+                    optimal += found and result.best.steps == shortest
+                    steps.append(result.first_success_step if found else budget)
+            runs = len(steps)
+            print(
+                f"| {scenario_name} | {name} | {solved}/{runs} | {statistics.median(steps):,.0f} | "
+                f"{statistics.fmean(steps):,.0f} | {optimal}/{runs} |"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,32 @@
+# The default agent: chosen by measurement on paper3's single robots (benchmarks/README.md) to
+# learn the optimal path reliably and fast on a 2-core machine. Differences from the paper:
+model:
+  _target_: dcte_sb3.PERDQN
+  _partial_: true
+  policy: MlpPolicy
+  learning_rate: 0.001           # paper 0.01: with Adam and 64 units, 0.01 oscillates
+  gamma: 0.9                     # as the paper: 0.99 was no better with progress shaping
+  exploration_initial_eps: 1.0   # paper constant 0.1: start fully random, anneal over 30 %
+  exploration_final_eps: 0.05
+  exploration_fraction: 0.3
+  target_update_interval: 200    # as the paper (SB3 counts env steps over all envs)
+  buffer_size: 20000             # paper 2000: 8 envs fill 2000 in 250 vector steps
+  batch_size: 32                 # as the paper
+  learning_starts: 200
+  train_freq: 4                  # with 8 envs: every 32 transitions...
+  gradient_steps: 4              # ...4 gradient steps, one per 8 transitions (1 per 32 failed)
+  policy_kwargs:
+    net_arch: [64]               # paper 10: a one-hot input of rows*cols needs more units
+  replay_buffer_kwargs:
+    alpha: 0.6
+    beta0: 0.4
+env:
+  observation: onehot            # paper-like relative input failed to learn an 8x8 maze
+  reward_shaping: true           # +1 per step closer, -1 per step away (see SingleRobotGridEnv)
+  shaping_gamma: 1.0
+n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
+single_robot_timesteps: 16000
+joint_timesteps: 30000
+early_stopping:
+  check_freq: 400                # greedy rollout every 400 env steps
+  patience: 2                    # stop once the path has not improved for 2 checks

@@ -1,0 +1,97 @@
+"""Greedy-rollout evaluation and early stopping for path-learning agents."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.world.grid import Cell
+
+
+@dataclass(frozen=True)
+class GreedyRollout:
+    """The deterministic policy's episode: ``positions[t][i]`` is robot i's cell at step t."""
+
+    positions: list[list[Cell]]
+    success: bool
+    collided: bool
+
+    @property
+    def steps(self) -> int:
+        return len(self.positions) - 1
+
+    def path(self, robot: int = 0) -> list[Cell]:
+        return [step[robot] for step in self.positions]
+
+
+def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv) -> GreedyRollout:
+    """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0)."""
+    obs, info = env.reset(seed=0)
+    positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
+    collided = False
+    while True:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(int(action))
+        positions.append([tuple(map(int, cell)) for cell in info["positions"]])
+        collided |= bool(np.any(info["collided"]))
+        if terminated or truncated:
+            return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
+
+
+class GreedyPathCallback(BaseCallback):
+    """Every ``check_freq`` env steps, roll out the greedy policy in ``eval_env``.
+
+    Logs ``eval/success`` and ``eval/greedy_path_length`` (steps of the rollout). With
+    ``patience`` set, training stops once a rollout has reached the goal and ``patience`` further
+    checks have not shortened it. ``first_success_step`` and ``best`` record what was found.
+
+    :param eval_env: an unwrapped grid env with the task's start, goal and reservations.
+    :param check_freq: env steps (summed over the vec env's envs) between checks.
+    :param patience: checks without improvement after the first success before stopping;
+        ``None`` trains the full budget.
+    """
+
+    def __init__(self, eval_env: GridWorldEnv, check_freq: int = 500, patience: int | None = 2, verbose: int = 0):
+        super().__init__(verbose)
+        if check_freq < 1:
+            raise ValueError(f"check_freq must be at least 1, got {check_freq}")
+        if patience is not None and patience < 0:
+            raise ValueError(f"patience must be non-negative or None, got {patience}")
+        self.eval_env = eval_env
+        self.check_freq = check_freq
+        self.patience = patience
+        self.best: GreedyRollout | None = None
+        self.first_success_step: int | None = None
+        self.checks_without_improvement = 0
+        self._next_check = check_freq
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next_check:
+            return True
+        self._next_check = self.num_timesteps + self.check_freq
+        rollout = greedy_rollout(self.model, self.eval_env)
+        self.logger.record("eval/success", float(rollout.success))
+        self.logger.record("eval/greedy_path_length", rollout.steps)
+        if rollout.success:
+            if self.first_success_step is None:
+                self.first_success_step = self.num_timesteps
+            if self.best is None or rollout.steps < self.best.steps:
+                self.best = rollout
+                self.checks_without_improvement = 0
+            else:
+                self.checks_without_improvement += 1
+        stop = self.patience is not None and self.best is not None and self.checks_without_improvement >= self.patience
+        if stop and self.verbose:
+            print(f"early stop at {self.num_timesteps} steps: greedy path of {self.best.steps} steps")
+        return not stop
+
+    def _on_training_end(self) -> None:
+        final = greedy_rollout(self.model, self.eval_env)
+        if final.success and (self.best is None or final.steps <= self.best.steps):
+            self.best = final
+            if self.first_success_step is None:
+                self.first_success_step = self.num_timesteps

@@ -1,0 +1,57 @@
+"""Train one agent on one grid task and keep its best greedy path."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.env_util import make_vec_env
+
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout
+
+
+@dataclass(frozen=True)
+class TrainingResult:
+    """``best`` is the shortest successful greedy rollout seen, or ``None``."""
+
+    model: BaseAlgorithm
+    best: GreedyRollout | None
+    env_steps: int
+    first_success_step: int | None
+    wall_time_s: float
+
+
+def train_on_grid(
+    make_env: Callable[[], GridWorldEnv],
+    make_model: Callable[..., BaseAlgorithm],
+    *,
+    total_timesteps: int,
+    n_envs: int = 1,
+    seed: int = 0,
+    check_freq: int = 500,
+    patience: int | None = 2,
+    tensorboard_log: str | None = None,
+    tb_log_name: str = "run",
+    progress_bar: bool = False,
+) -> TrainingResult:
+    """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
+
+    Greedy rollouts on a separate copy every ``check_freq`` steps give the path; with
+    ``patience`` set, training stops early once that path stops improving.
+    """
+    start = time.perf_counter()
+    vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
+    model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
+    callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience)
+    model.learn(total_timesteps, callback=callback, tb_log_name=tb_log_name, progress_bar=progress_bar)
+    vec_env.close()
+    return TrainingResult(
+        model=model,
+        best=callback.best,
+        env_steps=int(model.num_timesteps),
+        first_success_step=callback.first_success_step,
+        wall_time_s=time.perf_counter() - start,
+    )

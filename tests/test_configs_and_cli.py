@@ -1,0 +1,68 @@
+import subprocess
+import sys
+
+import pytest
+
+from dcte_sb3 import PERDQN, PrioritizedReplayBuffer
+from dcte_sb3.cli.learn_paths import main as learn_paths
+from dcte_sb3.config import load_group_config
+from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.training import train_on_grid
+
+
+def test_paper_preset_is_faithful():
+    paper = load_group_config("agent", "paper")
+    model = paper.model
+    assert model.learning_rate == 0.01 and model.gamma == 0.9
+    assert model.exploration_final_eps == pytest.approx(0.1)
+    assert model.target_update_interval == 200 and model.buffer_size == 2000 and model.batch_size == 32
+    assert list(model.policy_kwargs.net_arch) == [10]
+    assert paper.joint_timesteps == 16000
+    assert paper.env.reward_shaping is False and paper.early_stopping.patience is None
+
+
+@pytest.mark.parametrize("name", ["paper", "tuned"])
+def test_agent_presets_build_a_per_dqn(paper3, name):
+    agent = load_group_config("agent", name)
+    env = paper3.single_robot_env(0, **env_options(agent))
+    model = model_factory(agent)(env=env, seed=0)
+    assert isinstance(model, PERDQN) and isinstance(model.replay_buffer, PrioritizedReplayBuffer)
+    assert model.batch_size == 32
+
+
+def test_unknown_preset_names_the_available_ones():
+    with pytest.raises(FileNotFoundError, match="available: paper, tuned"):
+        load_group_config("agent", "fast")
+
+
+def test_training_with_early_stopping_finds_the_shortest_path(paper3):
+    agent = load_group_config("agent", "tuned")
+    result = train_on_grid(
+        lambda: paper3.single_robot_env(2, **env_options(agent)), model_factory(agent),
+        total_timesteps=agent.single_robot_timesteps, n_envs=agent.n_envs, seed=0,
+        check_freq=agent.early_stopping.check_freq, patience=agent.early_stopping.patience,
+    )
+    assert result.best is not None and result.best.steps == 9
+    assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)
+    assert result.env_steps < agent.single_robot_timesteps  # stopped early
+
+
+def test_learn_paths_command_on_the_corridor(capsys):
+    assert learn_paths(["corridor", "--seed", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("corridor: 2 robots")
+    rows = [line.split() for line in lines[2:]]
+    assert [row[1] for row in rows] == ["10", "10"]  # each learned its shortest path alone
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [(["absent.yaml"], "absent.yaml: no such file"), (["--agent", "fast"], "no config agent/fast.yaml")],
+)
+def test_learn_paths_bad_input_is_one_line_and_status_2(argv, message):
+    run = subprocess.run(
+        [sys.executable, "-m", "dcte_sb3.cli.learn_paths", *argv], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 2
+    assert run.stderr.count("\n") == 1 and message in run.stderr
+    assert "Traceback" not in run.stderr
