@@ -1,0 +1,85 @@
+"""The small typed values the DCTE stages pass to each other: paths, plans and conflicts.
+
+A path is robot i's cell at every step, ``path[t] = (row, col)`` from its start (t = 0) to its
+goal; after its last step a robot stays on its goal (the MAPF convention), which is what
+:meth:`Plan.position` returns past the end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from dcte_sb3.world.grid import Cell
+
+Path = tuple[Cell, ...]
+
+
+def as_path(cells: Sequence[Sequence[int]]) -> Path:
+    return tuple((int(cell[0]), int(cell[1])) for cell in cells)
+
+
+def arrival_time(path: Path) -> int:
+    """The step at which the robot last arrives at its final cell (0 if it never moves)."""
+    goal = path[-1]
+    t = len(path) - 1
+    while t > 0 and path[t - 1] == goal:
+        t -= 1
+    return t
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One path per robot, robot 0 first."""
+
+    paths: tuple[Path, ...]
+
+    @classmethod
+    def from_lists(cls, paths: Sequence[Sequence[Sequence[int]]]) -> Plan:
+        return cls(tuple(as_path(path) for path in paths))
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.paths)
+
+    @property
+    def horizon(self) -> int:
+        """Number of steps until the last robot's path ends."""
+        return max(len(path) for path in self.paths) - 1
+
+    def position(self, robot: int, t: int) -> Cell:
+        path = self.paths[robot]
+        return path[min(t, len(path) - 1)]
+
+    @property
+    def costs(self) -> tuple[int, ...]:
+        return tuple(arrival_time(path) for path in self.paths)
+
+    @property
+    def sum_of_costs(self) -> int:
+        """Per robot, the step at which it last arrives at its goal, summed."""
+        return sum(self.costs)
+
+    @property
+    def makespan(self) -> int:
+        return max(self.costs)
+
+    def waits(self, robot: int) -> int:
+        """Steps before arrival at which robot ``robot`` stays where it was."""
+        path = self.paths[robot][: arrival_time(self.paths[robot]) + 1]
+        return sum(a == b for a, b in zip(path, path[1:]))
+
+    def to_lists(self) -> list[list[list[int]]]:
+        """JSON-friendly ``paths[i][t] = [row, col]``."""
+        return [[list(cell) for cell in path] for path in self.paths]
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """Two robots in one cell at step ``t`` (vertex), or trading cells between ``t`` and ``t + 1`` (swap)."""
+
+    kind: Literal["vertex", "swap"]
+    robots: tuple[int, int]
+    t: int
+    cells: tuple[Cell, ...]
