@@ -1,0 +1,85 @@
+"""Stage 4 of DCTE: splice replanned segments into the paths, then drop needless waits and loops."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.plan import Path, Plan
+
+
+def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, segments: Sequence[Path]) -> Plan:
+    """Replace steps ``t_start..t_end`` of each robot in ``robots`` by its replanned segment.
+
+    ``segments[k]`` must run from robot ``robots[k]``'s cell at ``t_start`` to its cell at
+    ``t_end``; the rest of its path follows, earlier or later by the segment's change in length.
+    """
+    if len(robots) != len(segments):
+        raise ValueError(f"{len(robots)} robots but {len(segments)} segments")
+    if not 0 <= t_start <= t_end:
+        raise ValueError(f"need 0 <= t_start <= t_end, got {t_start} and {t_end}")
+    paths = list(plan.paths)
+    for robot, segment in zip(robots, segments):
+        entry, leave = plan.position(robot, t_start), plan.position(robot, t_end)
+        if not segment or segment[0] != entry or segment[-1] != leave:
+            raise ValueError(
+                f"robot {robot + 1}: the segment must run from {list(entry)} to {list(leave)}, "
+                f"got {[list(c) for c in segment[:1]]} ... {[list(c) for c in segment[-1:]]}"
+            )
+        path = paths[robot]
+        before = path[:t_start]
+        after = path[t_end + 1 :]
+        paths[robot] = tuple(before) + tuple(segment) + tuple(after)
+    return Plan(tuple(paths))
+
+
+def _conflict_count(plan: Plan, robot: int) -> int:
+    return sum(robot in conflict.robots for conflict in detect_conflicts(plan))
+
+
+def _with_path(plan: Plan, robot: int, path: Path) -> Plan:
+    paths = list(plan.paths)
+    paths[robot] = path
+    return Plan(tuple(paths))
+
+
+def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
+    """Shorten paths by dropping waits and revisits (loops) wherever that adds no conflict.
+
+    A wait is ``path[t] == path[t + 1]``; a loop is a return to a cell visited earlier. Each
+    candidate cut moves the rest of the path earlier, and is kept only if the robot's number of
+    conflicts does not grow. Trailing waits on the goal are trimmed as well.
+    """
+    for _ in range(max_passes):
+        changed = False
+        for robot in range(plan.n_robots):
+            shortened = _shorten_once(plan, robot)
+            if shortened is not None:
+                plan, changed = shortened, True
+        if not changed:
+            break
+    return Plan(tuple(_trim_goal_waits(path) for path in plan.paths))
+
+
+def _shorten_once(plan: Plan, robot: int) -> Plan | None:
+    path = plan.paths[robot]
+    baseline = _conflict_count(plan, robot)
+    last_seen: dict = {}
+    candidates: list[tuple[int, int]] = []
+    for t, cell in enumerate(path):
+        if cell in last_seen:
+            candidates.append((last_seen[cell], t))
+        last_seen[cell] = t
+    # Longest cuts first: a loop removes more than the waits inside it.
+    for first, second in sorted(candidates, key=lambda pair: pair[0] - pair[1]):
+        trial = _with_path(plan, robot, path[: first + 1] + path[second + 1 :])
+        if _conflict_count(trial, robot) <= baseline:
+            return trial
+    return None
+
+
+def _trim_goal_waits(path: Path) -> Path:
+    end = len(path)
+    while end > 1 and path[end - 2] == path[-1]:
+        end -= 1
+    return path[:end]

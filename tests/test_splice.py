@@ -1,0 +1,40 @@
+import pytest
+
+from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
+
+
+def row_path(row, cols):
+    return [(row, col) for col in cols]
+
+
+def test_splice_replaces_the_window_and_shifts_the_rest():
+    plan = Plan.from_lists([row_path(0, range(5)), row_path(1, range(5))])
+    # robot 0 detours through row 2 between t = 1 and t = 3
+    segment = ((0, 1), (1, 1), (2, 1), (2, 2), (2, 3), (1, 3), (0, 3))
+    spliced = splice_paths(plan, [0], 1, 3, [segment])
+    assert spliced.paths[0] == ((0, 0),) + segment + ((0, 4),)
+    assert spliced.paths[1] == plan.paths[1]
+    assert spliced.costs == (8, 4)
+
+
+def test_splice_checks_the_segment_ends():
+    plan = Plan.from_lists([row_path(0, range(5))])
+    with pytest.raises(ValueError, match="must run from \\[0, 1\\] to \\[0, 3\\]"):
+        splice_paths(plan, [0], 1, 3, [((0, 1), (0, 2))])
+    with pytest.raises(ValueError, match="1 robots but 2 segments"):
+        splice_paths(plan, [0], 1, 3, [((0, 1),), ((0, 1),)])
+
+
+def test_needless_waits_and_loops_are_dropped():
+    looping = [(0, 0), (0, 1), (1, 1), (0, 1), (0, 1), (0, 2), (0, 2)]
+    plan = remove_needless_waits(Plan.from_lists([looping]))
+    assert plan.paths[0] == ((0, 0), (0, 1), (0, 2))
+
+
+def test_a_wait_that_avoids_a_conflict_is_kept():
+    # robot 1 waits one step so that robot 0 passes (1, 1) first
+    plan = Plan.from_lists([[(0, 1), (1, 1), (2, 1)], [(1, 0), (1, 0), (1, 1), (1, 2)]])
+    assert detect_conflicts(plan) == []
+    assert remove_needless_waits(plan) == plan
