@@ -43,16 +43,23 @@ def main() -> None:
                 shortest = distance_map(scenario.grid, spec.goal)[spec.start]
                 for seed in range(args.seeds):
                     result = train_on_grid(
-                        lambda robot=robot: scenario.single_robot_env(robot, **env_options(agent)),
-                        model_factory(agent), total_timesteps=budget, n_envs=agent.n_envs, seed=seed,
-                        check_freq=100, patience=0,
+                        lambda robot=robot, scenario=scenario, agent=agent: scenario.single_robot_env(
+                            robot, **env_options(agent)
+                        ),
+                        model_factory(agent),
+                        total_timesteps=budget,
+                        n_envs=agent.n_envs,
+                        seed=seed,
+                        check_freq=100,
+                        patience=0,
                     )
                     found = result.best is not None
                     solved += found
                     optimal += found and result.best.steps == shortest
                     steps.append(result.first_success_step if found else budget)
             runs = len(steps)
-            print(f"| {scenario_name} | {encoder} | {solved}/{runs} | {optimal}/{runs} | {statistics.median(steps):,.0f} |")
+            median = statistics.median(steps)
+            print(f"| {scenario_name} | {encoder} | {solved}/{runs} | {optimal}/{runs} | {median:,.0f} |")
 
 
 if __name__ == "__main__":

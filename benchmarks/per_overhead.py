@@ -92,8 +92,13 @@ def steps_to_solve(agent, factories, scenarios: list[str], seeds: int) -> None:
                 shortest = distance_map(scenario.grid, scenario.robots[robot].goal)[scenario.robots[robot].start]
                 for seed in range(seeds):
                     result = train_on_grid(
-                        lambda: scenario.single_robot_env(robot, **env_options(agent)), factory,
-                        total_timesteps=budget, n_envs=agent.n_envs, seed=seed, check_freq=100, patience=0,
+                        lambda scenario=scenario, robot=robot: scenario.single_robot_env(robot, **env_options(agent)),
+                        factory,
+                        total_timesteps=budget,
+                        n_envs=agent.n_envs,
+                        seed=seed,
+                        check_freq=100,
+                        patience=0,
                     )
                     found = result.first_success_step is not None
                     solved += found

@@ -38,9 +38,13 @@ def test_unknown_preset_names_the_available_ones():
 def test_training_with_early_stopping_finds_the_shortest_path(paper3):
     agent = load_group_config("agent", "tuned")
     result = train_on_grid(
-        lambda: paper3.single_robot_env(2, **env_options(agent)), model_factory(agent),
-        total_timesteps=agent.single_robot_timesteps, n_envs=agent.n_envs, seed=0,
-        check_freq=agent.early_stopping.check_freq, patience=agent.early_stopping.patience,
+        lambda: paper3.single_robot_env(2, **env_options(agent)),
+        model_factory(agent),
+        total_timesteps=agent.single_robot_timesteps,
+        n_envs=agent.n_envs,
+        seed=0,
+        check_freq=agent.early_stopping.check_freq,
+        patience=agent.early_stopping.patience,
     )
     assert result.best is not None and result.best.steps == 9
     assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)

@@ -71,8 +71,12 @@ def test_window_sees_walls_robots_and_reservations():
     grid[0, 1] = True
     reservations = SpaceTimeReservations.from_cells([(1, (1, 1))], grid.shape)
     env = JointActionGridEnv(
-        grid, [(0, 0), (2, 0)], [(2, 2), (0, 2)], observation="window",
-        observation_kwargs={"radius": 1}, reservations=reservations,
+        grid,
+        [(0, 0), (2, 0)],
+        [(2, 2), (0, 2)],
+        observation="window",
+        observation_kwargs={"radius": 1},
+        reservations=reservations,
     )
     obs, _ = env.reset(seed=0)
     window = obs[: 3 * 9].reshape(3, 3, 3)

@@ -1,3 +1,4 @@
+import contextlib
 import textwrap
 from pathlib import Path
 
@@ -107,26 +108,38 @@ BASE_MAP = "map: |\n  ....\n  .@..\n  ....\n"
     [
         ("map: |\n  ....\n  ...\nrobots:\n  - {start: [0, 0], goal: [0, 2]}\n", ["row 1 has 3 cells", "row 0 has 4"]),
         ("map: |\n  ..x.\nrobots:\n  - {start: [0, 0], goal: [0, 2]}\n", ["unknown map character 'x'", "[0, 2]"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\n  - {start: [3, 0], goal: [2, 3]}\n",
-         ["robot 2 start [3, 0]", "out of bounds"]),
+        (
+            BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\n  - {start: [3, 0], goal: [2, 3]}\n",
+            ["robot 2 start [3, 0]", "out of bounds"],
+        ),
         (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [1, 1]}\n", ["robot 1 goal [1, 1]", "on an obstacle"]),
         (BASE_MAP + "robots:\n  - {start: [1, 1], goal: [0, 0]}\n", ["robot 1 start [1, 1]", "on an obstacle"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [2, 3]}\n  - {start: [0, 0], goal: [2, 2]}\n",
-         ["robots 1 and 2 share the start cell [0, 0]"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [2, 3]}\n  - {start: [0, 1], goal: [2, 3]}\n",
-         ["robots 1 and 2 share the goal cell [2, 3]"]),
-        ("map: |\n  .@.\n  .@.\nrobots:\n  - {start: [0, 0], goal: [1, 2]}\n",
-         ["robot 1 goal [1, 2] is unreachable from its start [0, 0]"]),
+        (
+            BASE_MAP + "robots:\n  - {start: [0, 0], goal: [2, 3]}\n  - {start: [0, 0], goal: [2, 2]}\n",
+            ["robots 1 and 2 share the start cell [0, 0]"],
+        ),
+        (
+            BASE_MAP + "robots:\n  - {start: [0, 0], goal: [2, 3]}\n  - {start: [0, 1], goal: [2, 3]}\n",
+            ["robots 1 and 2 share the goal cell [2, 3]"],
+        ),
+        (
+            "map: |\n  .@.\n  .@.\nrobots:\n  - {start: [0, 0], goal: [1, 2]}\n",
+            ["robot 1 goal [1, 2] is unreachable from its start [0, 0]"],
+        ),
         (BASE_MAP + "robots: []\n", ["no robots"]),
         (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 0]}\n", ["robot 1 start and goal are the same"]),
         (BASE_MAP + "robots:\n  - {start: [0, a], goal: [0, 1]}\n", ["robot 1 start must be [row, col]"]),
         (BASE_MAP + "robots:\n  - {start: [0, 0]}\n", ["robot 1 must be a mapping with exactly"]),
         (BASE_MAP + "robot: []\n", ["unknown key(s) robot"]),
         ("robots:\n  - {start: [0, 0], goal: [0, 1]}\n", ["exactly one of 'map' and 'map_file'"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\nevents:\n  - {t: 2, block: [[5, 5]]}\n",
-         ["event at t=2 blocks [5, 5], out of bounds"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\nevents:\n  - {t: 2, block: [[0, 3]]}\n",
-         ["blocks robot 1 goal [0, 3]"]),
+        (
+            BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\nevents:\n  - {t: 2, block: [[5, 5]]}\n",
+            ["event at t=2 blocks [5, 5], out of bounds"],
+        ),
+        (
+            BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\nevents:\n  - {t: 2, block: [[0, 3]]}\n",
+            ["blocks robot 1 goal [0, 3]"],
+        ),
         (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 3]}\ncell_size_m: -1\n", ["cell_size_m must be positive"]),
         ("map: [unclosed\n", ["malformed YAML", "line"]),
         ("- just\n- a list\n", ["must be a YAML mapping"]),
@@ -229,7 +242,5 @@ def test_distance_map_is_bfs(paper3):
 def test_loader_fed_arbitrary_text_raises_only_scenario_error(tmp_path_factory, text):
     path = tmp_path_factory.mktemp("fuzz") / "case.yaml"
     path.write_text(text)
-    try:
+    with contextlib.suppress(ScenarioError):
         load_scenario(path)
-    except ScenarioError:
-        pass

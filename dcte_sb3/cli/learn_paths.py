@@ -35,8 +35,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     th.set_num_threads(1)
     options = env_options(agent)
-    print(f"{scenario.name}: {scenario.n_robots} robots on a {scenario.grid.shape[0]}x{scenario.grid.shape[1]} grid, "
-          f"agent {args.agent}, seed {args.seed}")
+    print(
+        f"{scenario.name}: {scenario.n_robots} robots on a {scenario.grid.shape[0]}x{scenario.grid.shape[1]} grid, "
+        f"agent {args.agent}, seed {args.seed}"
+    )
     print(f"{'robot':>5} {'learned':>8} {'shortest':>8} {'env steps':>10} {'seconds':>8}")
     all_found = True
     for robot, spec in enumerate(scenario.robots):

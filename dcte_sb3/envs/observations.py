@@ -142,9 +142,7 @@ class LocalWindowEncoder(ObservationEncoder):
             window = np.s_[row : row + size, col : col + size]
             others = occupied[window].copy()
             others[self.radius, self.radius] = False
-            features[i, :-2] = np.concatenate(
-                [self._walls[window].ravel(), others.ravel(), reserved[window].ravel()]
-            )
+            features[i, :-2] = np.concatenate([self._walls[window].ravel(), others.ravel(), reserved[window].ravel()])
         features[:, -2:] = relative
         return features
 
@@ -156,9 +154,7 @@ ENCODERS: dict[str, type[ObservationEncoder]] = {
 }
 
 
-def make_encoder(
-    name: str, layout: GridLayout, time_feature: bool = False, **kwargs: Any
-) -> ObservationEncoder:
+def make_encoder(name: str, layout: GridLayout, time_feature: bool = False, **kwargs: Any) -> ObservationEncoder:
     try:
         encoder_class = ENCODERS[name]
     except KeyError:

@@ -44,8 +44,8 @@ class PERDQN(DQN):
             replay_data = buffer.sample(batch_size, env=self._vec_normalize_env)
             with th.no_grad():
                 next_q_values, _ = self.q_net_target(replay_data.next_observations).max(dim=1)
-                target_q_values = (
-                    replay_data.rewards + (1 - replay_data.dones) * self.gamma * next_q_values.reshape(-1, 1)
+                target_q_values = replay_data.rewards + (1 - replay_data.dones) * self.gamma * next_q_values.reshape(
+                    -1, 1
                 )
             current_q_values = th.gather(self.q_net(replay_data.observations), dim=1, index=replay_data.actions.long())
             elementwise = F.smooth_l1_loss(current_q_values, target_q_values, reduction="none")

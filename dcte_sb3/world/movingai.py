@@ -68,16 +68,12 @@ def parse_map(text: str, source: str) -> np.ndarray:
     grid = np.zeros((height, width), dtype=bool)
     for row_index, row in enumerate(rows):
         if len(row) != width:
-            raise ScenarioError(
-                f"{source}: map row {row_index} has {len(row)} characters, header says width {width}"
-            )
+            raise ScenarioError(f"{source}: map row {row_index} has {len(row)} characters, header says width {width}")
         for col_index, char in enumerate(row):
             if char in BLOCKED:
                 grid[row_index, col_index] = True
             elif char not in PASSABLE:
-                raise ScenarioError(
-                    f"{source}: unknown map character {char!r} at cell [{row_index}, {col_index}]"
-                )
+                raise ScenarioError(f"{source}: unknown map character {char!r} at cell [{row_index}, {col_index}]")
     return grid
 
 
