@@ -1,5 +1,4 @@
 # Two targets do all the set-up on a fresh machine: `make run` (the main job) and `make test`.
-# Until the DCTE pipeline's `dcte-run` exists, the main job is its first stage, dcte-learn-paths.
 # Each creates .venv and installs into it first; torch is pinned to the CPU build on this disk
 # before the package, whose own metadata keeps a range.
 PYTHON ?= python3
@@ -19,7 +18,7 @@ $(BIN)/.installed: pyproject.toml setup.cfg
 install: $(BIN)/.installed
 
 run: install
-	$(BIN)/dcte-learn-paths $(ARGS)
+	$(BIN)/dcte-run $(ARGS)
 
 test: install
 	$(BIN)/python -m pytest $(PYTEST_ARGS)

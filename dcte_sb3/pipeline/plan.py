@@ -8,7 +8,7 @@ goal; after its last step a robot stays on its goal (the MAPF convention), which
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 from dcte_sb3.world.grid import Cell
@@ -83,3 +83,57 @@ class Conflict:
     robots: tuple[int, int]
     t: int
     cells: tuple[Cell, ...]
+
+
+@dataclass(frozen=True)
+class CollisionArea:
+    """Where and when a cluster of robots replans jointly.
+
+    The window is the grid rectangle ``rows[0]:rows[1]``, ``cols[0]:cols[1]`` (end exclusive)
+    and the steps ``t_start..t_end`` of the current plan; each robot's segment runs from its
+    cell at ``t_start`` (local start) to its cell at ``t_end`` (local goal).
+    """
+
+    robots: tuple[int, ...]
+    rows: tuple[int, int]
+    cols: tuple[int, int]
+    t_start: int
+    t_end: int
+    conflict_cells: tuple[Cell, ...]
+
+    @property
+    def origin(self) -> Cell:
+        return self.rows[0], self.cols[0]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.rows[1] - self.rows[0], self.cols[1] - self.cols[0]
+
+    def contains(self, cell: Cell) -> bool:
+        return self.rows[0] <= cell[0] < self.rows[1] and self.cols[0] <= cell[1] < self.cols[1]
+
+    def to_local(self, cell: Cell) -> Cell:
+        return cell[0] - self.rows[0], cell[1] - self.cols[0]
+
+    def to_global(self, cell: Cell) -> Cell:
+        return cell[0] + self.rows[0], cell[1] + self.cols[0]
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """What one stage call cost; ``details`` holds stage-specific JSON-friendly figures."""
+
+    name: str
+    wall_time_s: float
+    env_steps: int = 0
+    success: bool = True
+    details: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "wall_time_s": round(self.wall_time_s, 4),
+            "env_steps": self.env_steps,
+            "success": self.success,
+            **self.details,
+        }

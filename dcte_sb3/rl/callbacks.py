@@ -21,6 +21,11 @@ class GreedyRollout:
     collided: bool
 
     @property
+    def solved(self) -> bool:
+        """Every robot reached its goal without a collision on the way."""
+        return self.success and not self.collided
+
+    @property
     def steps(self) -> int:
         return len(self.positions) - 1
 
@@ -45,9 +50,11 @@ def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv) -> GreedyRollout:
 class GreedyPathCallback(BaseCallback):
     """Every ``check_freq`` env steps, roll out the greedy policy in ``eval_env``.
 
-    Logs ``eval/success`` and ``eval/greedy_path_length`` (steps of the rollout). With
-    ``patience`` set, training stops once a rollout has reached the goal and ``patience`` further
-    checks have not shortened it. ``first_success_step`` and ``best`` record what was found.
+    Logs ``eval/success`` and ``eval/greedy_path_length`` (steps of the rollout). A rollout
+    counts once it is solved: every robot at its goal, no collision on the way (an env that does
+    not end episodes at collisions can reach the goal after bumping). With ``patience`` set,
+    training stops once a rollout is solved and ``patience`` further checks have not shortened
+    it. ``first_success_step`` and ``best`` record what was found.
 
     :param eval_env: an unwrapped grid env with the task's start, goal and reservations.
     :param check_freq: env steps (summed over the vec env's envs) between checks.
@@ -74,9 +81,9 @@ class GreedyPathCallback(BaseCallback):
             return True
         self._next_check = self.num_timesteps + self.check_freq
         rollout = greedy_rollout(self.model, self.eval_env)
-        self.logger.record("eval/success", float(rollout.success))
+        self.logger.record("eval/success", float(rollout.solved))
         self.logger.record("eval/greedy_path_length", rollout.steps)
-        if rollout.success:
+        if rollout.solved:
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps
             if self.best is None or rollout.steps < self.best.steps:
@@ -91,7 +98,7 @@ class GreedyPathCallback(BaseCallback):
 
     def _on_training_end(self) -> None:
         final = greedy_rollout(self.model, self.eval_env)
-        if final.success and (self.best is None or final.steps <= self.best.steps):
+        if final.solved and (self.best is None or final.steps <= self.best.steps):
             self.best = final
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps

@@ -36,11 +36,13 @@ def train_on_grid(
     tensorboard_log: str | None = None,
     tb_log_name: str = "run",
     progress_bar: bool = False,
+    model_path: str | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
     Greedy rollouts on a separate copy every ``check_freq`` steps give the path; with
-    ``patience`` set, training stops early once that path stops improving.
+    ``patience`` set, training stops early once that path stops improving. ``model_path``, if
+    given, is where the trained model is saved (SB3's ``save``).
     """
     start = time.perf_counter()
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
@@ -48,6 +50,8 @@ def train_on_grid(
     callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience)
     model.learn(total_timesteps, callback=callback, tb_log_name=tb_log_name, progress_bar=progress_bar)
     vec_env.close()
+    if model_path is not None:
+        model.save(model_path)
     return TrainingResult(
         model=model,
         best=callback.best,

@@ -1,0 +1,24 @@
+# dcte-run: the DCTE pipeline on a scenario. Override anything from the command line, e.g.
+#   dcte-run scenario=corridor agent=paper seed=3
+#   dcte-run scenario.path=my_map.yaml pipeline/plan_individually=astar
+#   dcte-run -m seed=0,1,2,3,4
+defaults:
+  - scenario: paper3
+  - agent: tuned
+  - pipeline: dcte
+  - tracker: grid
+  - _self_
+
+seed: 0
+n_jobs: 2              # worker processes for stage 1 (one torch thread each)
+progress_bar: true     # SB3's progress bar for each training (stage 1 only when n_jobs is 1)
+plot: true             # write plan.png
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: runs/${dcte.stem:${scenario.path}}/${pipeline.name}/${now:%Y-%m-%d_%H-%M-%S-%f}_seed${seed}
+  sweep:
+    dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}

@@ -1,0 +1,102 @@
+"""``dcte-run``: the DCTE pipeline as a Hydra app (configs in ``conf/``).
+
+    dcte-run                                 # DCTE on paper3 with the tuned agent
+    dcte-run scenario=corridor agent=paper seed=3
+    dcte-run scenario.path=my_case.yaml pipeline/plan_individually=astar
+    dcte-run -m seed=0,1,2,3,4               # a Hydra multirun sweep
+
+Writes ``result.json``, ``plan.png``, TensorBoard event files and the saved models into the run
+directory under ``runs/``. Exit status 0 when the plan was executed and validated, 1 when planning
+failed (``result.json`` still says why), 2 for bad input (one line on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import hydra
+import torch as th
+from hydra.core.hydra_config import HydraConfig
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from dcte_sb3.config import CONF_DIR
+from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.reports.plot import plot_plan
+from dcte_sb3.reports.results import result_record, write_result
+from dcte_sb3.reports.summary import print_summary
+from dcte_sb3.world import ScenarioError
+
+EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+_exit_codes: list[int] = []
+
+OmegaConf.register_new_resolver("dcte.stem", lambda path: Path(str(path)).stem, replace=True)
+
+
+class BadInput(Exception):
+    """Input the run cannot use; its message is the one line shown to the user."""
+
+
+def _instantiate(config: DictConfig, what: str):
+    try:
+        return instantiate(config, _convert_="all")
+    except InstantiationException as error:
+        cause = error.__cause__
+        if isinstance(cause, (ScenarioError, ValueError, FileNotFoundError)):
+            raise BadInput(str(cause)) from None
+        raise BadInput(f"{what}: {error}") from None
+
+
+def run(cfg: DictConfig, run_dir: Path) -> int:
+    """One job: plan, execute, validate, write the outputs; returns the exit status."""
+    th.set_num_threads(1)
+    th.manual_seed(cfg.seed)
+    started = time.perf_counter()
+    scenario = _instantiate(cfg.scenario, "scenario")
+    pipeline = _instantiate(cfg.pipeline, "pipeline")
+    executor = _instantiate(cfg.tracker, "tracker")
+    (run_dir / "models").mkdir(parents=True, exist_ok=True)
+    context = RunContext(
+        agent=cfg.agent, seed=int(cfg.seed), n_jobs=int(cfg.n_jobs), run_dir=run_dir, progress_bar=cfg.progress_bar
+    )
+    print(f"dcte-run: {pipeline.name} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
+    result = pipeline.run(scenario, context, executor)
+    wall_time = time.perf_counter() - started
+    record = result_record(
+        scenario, pipeline.name, int(cfg.seed), result, wall_time, agent=OmegaConf.to_container(cfg.agent)
+    )
+    write_result(run_dir, record)
+    if cfg.plot:
+        status = "validated" if result.success else f"FAILED: {result.failure}"
+        plot_plan(
+            scenario,
+            result.plan,
+            result.areas,
+            run_dir / "plan.png",
+            result.applied_events,
+            title=f"{scenario.name} - {pipeline.name}, seed {cfg.seed} ({status})",
+        )
+    print_summary(scenario, result, wall_time)
+    return EXIT_SUCCESS if result.success else EXIT_FAILED
+
+
+@hydra.main(config_path=str(CONF_DIR), config_name="config", version_base=None)
+def _app(cfg: DictConfig) -> None:
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        _exit_codes.append(run(cfg, run_dir))
+    except BadInput as error:
+        print(f"dcte-run: {error}", file=sys.stderr)
+        _exit_codes.append(EXIT_BAD_INPUT)
+
+
+def main() -> None:
+    _app()
+    sys.exit(max(_exit_codes, default=EXIT_SUCCESS))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,149 @@
+"""Stage 1 of DCTE: every robot plans its own path, ignoring the others (decentralized).
+
+``learn_individual_paths`` trains one PERDQN per robot in :class:`SingleRobotGridEnv`, in
+``n_jobs`` worker processes with one torch thread each; the greedy rollout is the path.
+``astar_individual_paths`` is the classical reference with the same interface.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+import torch as th
+from omegaconf import DictConfig
+
+from dcte_sb3.envs import SingleRobotGridEnv
+from dcte_sb3.pipeline.astar import shortest_path
+from dcte_sb3.pipeline.plan import Path, StageReport
+from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.world.grid import Cell
+
+STAGE = "decentralized_planning"
+
+
+@dataclass(frozen=True)
+class IndividualPaths:
+    """Stage 1's output: a path for each robot that found one, and the robots that did not."""
+
+    paths: dict[int, Path]
+    failed: tuple[int, ...]
+    report: StageReport
+
+
+def robot_seed(seed: int, robot: int) -> int:
+    """A seed of its own for each robot, distinct across (seed, robot) pairs."""
+    return int(np.random.SeedSequence([seed, robot]).generate_state(1)[0] % (2**31))
+
+
+@dataclass(frozen=True)
+class _RobotJob:
+    grid: np.ndarray
+    start: Cell
+    goal: Cell
+    robot: int
+    agent: DictConfig
+    seed: int
+    tensorboard_log: str | None
+    tb_log_name: str
+    model_path: str | None
+    progress_bar: bool
+
+
+def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
+    th.set_num_threads(1)
+    options = env_options(job.agent)
+    early = job.agent.early_stopping
+    result = train_on_grid(
+        lambda: SingleRobotGridEnv(job.grid, job.start, job.goal, **options),
+        model_factory(job.agent),
+        total_timesteps=int(job.agent.single_robot_timesteps),
+        n_envs=int(job.agent.n_envs),
+        seed=job.seed,
+        check_freq=int(early.check_freq),
+        patience=early.patience,
+        tensorboard_log=job.tensorboard_log,
+        tb_log_name=job.tb_log_name,
+        progress_bar=job.progress_bar,
+        model_path=job.model_path,
+    )
+    path = tuple(result.best.path()) if result.best is not None else None
+    return job.robot, path, result.env_steps, result.wall_time_s
+
+
+def learn_individual_paths(
+    problem: PlanningProblem, robots: Sequence[int], context: RunContext, round_name: str = "stage1"
+) -> IndividualPaths:
+    """Train each robot in ``robots`` alone and return its greedy path."""
+    start = time.perf_counter()
+    paths: dict[int, Path] = {}
+    jobs = []
+    for robot in robots:
+        if problem.starts[robot] == problem.goals[robot]:
+            paths[robot] = (problem.starts[robot],)
+            continue
+        name = f"{round_name}_robot{robot + 1}"
+        jobs.append(
+            _RobotJob(
+                grid=problem.grid,
+                start=problem.starts[robot],
+                goal=problem.goals[robot],
+                robot=robot,
+                agent=context.agent,
+                seed=robot_seed(context.seed, robot),
+                tensorboard_log=context.tensorboard_dir,
+                tb_log_name=name,
+                model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+                progress_bar=context.progress_bar and context.n_jobs == 1,
+            )
+        )
+    env_steps = 0
+    per_robot = {}
+    if context.n_jobs > 1 and len(jobs) > 1:
+        # fork keeps start-up cheap (no re-import of torch); workers set one torch thread each.
+        with ProcessPoolExecutor(
+            max_workers=min(context.n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork")
+        ) as pool:
+            results = list(pool.map(_learn_one, jobs))
+    else:
+        results = [_learn_one(job) for job in jobs]
+    for robot, path, steps, seconds in results:
+        env_steps += steps
+        per_robot[str(robot + 1)] = {"env_steps": steps, "wall_time_s": round(seconds, 3)}
+        if path is not None:
+            paths[robot] = path
+    failed = tuple(robot for robot in robots if robot not in paths)
+    report = StageReport(
+        name=STAGE,
+        wall_time_s=time.perf_counter() - start,
+        env_steps=env_steps,
+        success=not failed,
+        details={"planner": "per_dqn", "robots": per_robot, "failed": [robot + 1 for robot in failed]},
+    )
+    return IndividualPaths(paths=paths, failed=failed, report=report)
+
+
+def astar_individual_paths(
+    problem: PlanningProblem, robots: Sequence[int], context: RunContext, round_name: str = "stage1"
+) -> IndividualPaths:
+    """The same stage by A*: each robot's shortest path alone."""
+    start = time.perf_counter()
+    paths = {}
+    for robot in robots:
+        path = shortest_path(problem.grid, problem.starts[robot], problem.goals[robot])
+        if path is not None:
+            paths[robot] = path
+    failed = tuple(robot for robot in robots if robot not in paths)
+    report = StageReport(
+        name=STAGE,
+        wall_time_s=time.perf_counter() - start,
+        success=not failed,
+        details={"planner": "astar", "failed": [robot + 1 for robot in failed]},
+    )
+    return IndividualPaths(paths=paths, failed=failed, report=report)

@@ -1,0 +1,51 @@
+"""The planning problem every stage works on, and the context a run gives them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+
+import numpy as np
+from omegaconf import DictConfig
+
+from dcte_sb3.world.grid import Cell
+from dcte_sb3.world.scenario import Scenario
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    """A grid and each robot's start and goal. Unlike a :class:`Scenario` a robot may already
+    stand on its goal, as robots do when new obstacles send the pipeline back to planning."""
+
+    grid: np.ndarray
+    starts: tuple[Cell, ...]
+    goals: tuple[Cell, ...]
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> PlanningProblem:
+        return cls(scenario.grid, tuple(scenario.starts), tuple(scenario.goals))
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.starts)
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What a run hands every stage: the agent config, seed, parallelism and where to write."""
+
+    agent: DictConfig
+    seed: int = 0
+    n_jobs: int = 1
+    run_dir: FilePath | None = None
+    progress_bar: bool = False
+    verbose: int = 0
+    tags: dict = field(default_factory=dict)
+
+    @property
+    def tensorboard_dir(self) -> str | None:
+        return None if self.run_dir is None else str(self.run_dir / "tensorboard")
+
+    @property
+    def models_dir(self) -> FilePath | None:
+        return None if self.run_dir is None else self.run_dir / "models"

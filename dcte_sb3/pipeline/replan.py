@@ -1,0 +1,216 @@
+"""Stage 3 of DCTE: the robots of one conflict cluster replan jointly inside a collision area.
+
+``replan_jointly`` trains a joint-action PERDQN (5 actions per robot, ``5**k`` joint actions) in
+a :class:`JointActionGridEnv` cut out of the grid around the cluster's conflicts, from each
+robot's cell where the window starts to its cell where it ends, with the confirmed paths of all
+other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
+cells plus a safety margin), or both. When no joint plan is found the area grows and training is
+retried, a bounded number of times. ``replan_prioritized`` is the classical alternative
+(prioritized planning with space-time A*) with the same interface.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
+from dcte_sb3.pipeline.astar import space_time_astar
+from dcte_sb3.pipeline.individual import robot_seed
+from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
+from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.training import train_on_grid
+
+STAGE = "joint_replanning"
+ConfirmedAs = Literal["reservations", "static", "both"]
+
+
+@dataclass(frozen=True)
+class Replan:
+    """Stage 3's output for one cluster: new segments for ``area.robots``, or ``None`` on failure.
+
+    Each segment runs from the robot's cell at ``area.t_start`` to its cell at ``area.t_end``.
+    """
+
+    area: CollisionArea
+    segments: tuple[Path, ...] | None
+    report: StageReport
+
+
+def collision_area(
+    problem: PlanningProblem, plan: Plan, cluster: Sequence[int], conflicts: Sequence[Conflict], margin: int
+) -> CollisionArea:
+    """The window around ``cluster``'s conflicts: ``margin`` steps before the first and after the
+    last, and the rectangle holding the conflict cells grown by ``margin`` and every cluster
+    robot's path over those steps."""
+    own = [c for c in conflicts if set(c.robots) <= set(cluster)]
+    if not own:
+        raise ValueError(f"no conflict among robots {[r + 1 for r in cluster]}")
+    t_start = max(0, min(c.t for c in own) - margin)
+    t_end = max(c.t + (c.kind == "swap") for c in own) + margin
+    cells = [cell for c in own for cell in c.cells]
+    cells += [plan.position(robot, t) for robot in cluster for t in range(t_start, t_end + 1)]
+    array = np.asarray(cells)
+    rows, cols = problem.grid.shape
+    conflict_rows = [cell[0] for c in own for cell in c.cells]
+    conflict_cols = [cell[1] for c in own for cell in c.cells]
+    row_range = (
+        max(0, min(array[:, 0].min(), min(conflict_rows) - margin)),
+        min(rows, max(array[:, 0].max(), max(conflict_rows) + margin) + 1),
+    )
+    col_range = (
+        max(0, min(array[:, 1].min(), min(conflict_cols) - margin)),
+        min(cols, max(array[:, 1].max(), max(conflict_cols) + margin) + 1),
+    )
+    return CollisionArea(
+        robots=tuple(sorted(cluster)),
+        rows=(int(row_range[0]), int(row_range[1])),
+        cols=(int(col_range[0]), int(col_range[1])),
+        t_start=int(t_start),
+        t_end=int(t_end),
+        conflict_cells=tuple(dict.fromkeys(tuple(map(int, cell)) for c in own for cell in c.cells)),
+    )
+
+
+def confirmed_obstacles(
+    problem: PlanningProblem, plan: Plan, area: CollisionArea, confirmed_as: ConfirmedAs, safety_margin: int
+) -> tuple[np.ndarray | None, SpaceTimeReservations | None]:
+    """The other robots' paths, cut to the area's window: a static mask and/or reservations."""
+    others = [robot for robot in range(plan.n_robots) if robot not in area.robots]
+    if not others:
+        return None, None
+    window = np.s_[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
+    static = None
+    reservations = None
+    if confirmed_as in ("static", "both"):
+        footprint = path_footprint([plan.paths[robot] for robot in others], problem.grid.shape, safety_margin)
+        static = footprint[window].copy()
+        # The cluster's own local starts and goals must stay usable, even beside a confirmed path.
+        for robot in area.robots:
+            for t in (area.t_start, area.t_end):
+                static[area.to_local(plan.position(robot, t))] = False
+    if confirmed_as in ("reservations", "both"):
+        full = SpaceTimeReservations.from_paths([plan.paths[robot] for robot in others], problem.grid.shape)
+        first = min(area.t_start, full.horizon - 1)
+        reservations = SpaceTimeReservations(full.holder[first:, window[0], window[1]].copy())
+    return static, reservations
+
+
+def replan_jointly(
+    problem: PlanningProblem,
+    plan: Plan,
+    cluster: Sequence[int],
+    conflicts: Sequence[Conflict],
+    context: RunContext,
+    *,
+    margin: int = 2,
+    growth: int = 1,
+    max_attempts: int = 3,
+    max_robots: int = 4,
+    confirmed_paths_as: ConfirmedAs = "reservations",
+    safety_margin: int = 0,
+    env: dict[str, Any] | None = None,
+    model: dict[str, Any] | None = None,
+    round_name: str = "stage3",
+) -> Replan:
+    """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
+
+    :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
+    :param growth: added to ``margin`` at each further attempt.
+    :param max_attempts: attempts before the cluster is reported as failed.
+    :param max_robots: largest cluster replanned jointly (``5**max_robots`` joint actions).
+    :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
+    :param safety_margin: cells around confirmed paths that also count as obstacles (static).
+    :param env: joint-env options over the agent's ``env`` section.
+    :param model: model arguments over the agent's ``model`` section (e.g. a wider net).
+    """
+    start = time.perf_counter()
+    details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
+    area = collision_area(problem, plan, cluster, conflicts, margin)
+    if len(cluster) > max_robots:
+        details["reason"] = f"{len(cluster)} robots exceed max_robots={max_robots} ({5 ** len(cluster)} joint actions)"
+        return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, 0, False, details))
+
+    agent = context.agent.copy()
+    if model:
+        agent.model = OmegaConf.merge(agent.model, model)
+    options = env_options(agent) | dict(env or {})
+    env_steps = 0
+    for attempt in range(max_attempts):
+        area = collision_area(problem, plan, cluster, conflicts, margin + attempt * growth)
+        static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin)
+        window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
+        starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
+        goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
+        record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
+        details["attempts"].append(record)
+        try:
+            JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
+        except ValueError as error:
+            record["result"] = f"no joint env: {error}"
+            continue
+        name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
+        early = agent.early_stopping
+        result = train_on_grid(
+            lambda window=window, starts=starts, goals=goals, static=static, reservations=reservations: (
+                JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
+            ),
+            model_factory(agent),
+            total_timesteps=int(agent.joint_timesteps),
+            n_envs=int(agent.n_envs),
+            seed=robot_seed(context.seed, 1000 + attempt + 10 * min(cluster)),
+            check_freq=int(early.check_freq),
+            patience=early.patience,
+            tensorboard_log=context.tensorboard_dir,
+            tb_log_name=name,
+            progress_bar=context.progress_bar,
+            model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+        )
+        env_steps += result.env_steps
+        record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
+        if result.best is None:
+            record["result"] = "no collision-free joint plan learned"
+            continue
+        record["result"] = f"solved in {result.best.steps} local steps"
+        segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
+        report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
+        return Replan(area, segments, report)
+    return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+def replan_prioritized(
+    problem: PlanningProblem,
+    plan: Plan,
+    cluster: Sequence[int],
+    conflicts: Sequence[Conflict],
+    context: RunContext,
+    round_name: str = "stage3",
+) -> Replan:
+    """Prioritized planning: the cluster's robots, in order, take the least-arrival-time path by
+    space-time A* around every path already fixed (the other robots' and the earlier ones')."""
+    start = time.perf_counter()
+    area = collision_area(problem, plan, cluster, conflicts, margin=0)
+    fixed = [plan.paths[robot] for robot in range(plan.n_robots) if robot not in cluster]
+    new_paths: list[Path] = []
+    for robot in area.robots:
+        reservations = SpaceTimeReservations.from_paths(fixed, problem.grid.shape) if fixed else None
+        path = space_time_astar(problem.grid, problem.starts[robot], problem.goals[robot], reservations)
+        if path is None:
+            details = {"planner": "space_time_astar", "failed_robot": robot + 1}
+            return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, 0, False, details))
+        fixed.append(path)
+        new_paths.append(path)
+    # The whole paths are replaced: the window is every step of the longest of old and new paths.
+    t_end = max(max(len(p) for p in new_paths), plan.horizon + 1) - 1
+    whole = CollisionArea(
+        area.robots, (0, problem.grid.shape[0]), (0, problem.grid.shape[1]), 0, t_end, area.conflict_cells
+    )
+    segments = tuple(path + (path[-1],) * (t_end + 1 - len(path)) for path in new_paths)
+    details = {"planner": "space_time_astar", "robots": [robot + 1 for robot in area.robots]}
+    return Replan(whole, segments, StageReport(STAGE, time.perf_counter() - start, 0, True, details))

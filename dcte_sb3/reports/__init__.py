@@ -1,0 +1,1 @@
+"""What runs write: result.json, plan.png and the console summary."""

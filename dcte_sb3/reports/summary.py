@@ -1,0 +1,41 @@
+"""The table a run ends with: per robot its path length and waits, per stage its time and steps."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.table import Table
+
+from dcte_sb3.pipeline.dcte import PipelineResult
+from dcte_sb3.world.grid import distance_map
+from dcte_sb3.world.scenario import Scenario
+
+
+def print_summary(
+    scenario: Scenario, result: PipelineResult, wall_time_s: float, console: Console | None = None
+) -> None:
+    console = console or Console()
+    plan = result.plan
+    robots = Table(title="robots")
+    for column in ("robot", "start", "goal", "shortest", "cost", "waits"):
+        robots.add_column(column, justify="right")
+    for robot, spec in enumerate(scenario.robots):
+        shortest = int(distance_map(scenario.grid, spec.goal)[spec.start])
+        cost = str(plan.costs[robot]) if plan is not None else "-"
+        waits = str(plan.waits(robot)) if plan is not None else "-"
+        robots.add_row(str(robot + 1), str(list(spec.start)), str(list(spec.goal)), str(shortest), cost, waits)
+    stages = Table(title="stages")
+    for column in ("stage", "seconds", "env steps", "ok"):
+        stages.add_column(column, justify="right")
+    for stage in result.stages:
+        stages.add_row(stage.name, f"{stage.wall_time_s:.2f}", f"{stage.env_steps:,}", "yes" if stage.success else "no")
+    console.print(robots)
+    console.print(stages)
+    if result.success:
+        console.print(
+            f"[bold green]validated plan[/]: sum of costs {plan.sum_of_costs}, makespan {plan.makespan}, "
+            f"{result.env_steps:,} env steps, {wall_time_s:.1f} s"
+        )
+    else:
+        console.print(f"[bold red]planning failed[/]: {result.failure}")
+        for fault in result.faults[:10]:
+            console.print(f"  {fault}")
