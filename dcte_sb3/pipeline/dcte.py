@@ -105,6 +105,7 @@ class DCTEPipeline:
             plan, failure = self.plan(problem, affected, remaining, context, stages, areas, f"event{replans}_stage1")
         if plan is None or executed is None:
             return PipelineResult(False, executed, stages, areas, [], failure, tuple(applied), replans)
+        executed = executed.trimmed()
         faults = plan_faults(scenario, executed, applied)
         if faults:
             failure = failure or "the validator rejected the executed plan"

@@ -70,6 +70,10 @@ class Plan:
         path = self.paths[robot][: arrival_time(self.paths[robot]) + 1]
         return sum(a == b for a, b in zip(path, path[1:]))
 
+    def trimmed(self) -> Plan:
+        """The same plan without the waits on the goal at the end of each path."""
+        return Plan(tuple(path[: arrival_time(path) + 1] for path in self.paths))
+
     def to_lists(self) -> list[list[list[int]]]:
         """JSON-friendly ``paths[i][t] = [row, col]``."""
         return [[list(cell) for cell in path] for path in self.paths]

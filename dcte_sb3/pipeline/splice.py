@@ -58,7 +58,7 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
                 plan, changed = shortened, True
         if not changed:
             break
-    return Plan(tuple(_trim_goal_waits(path) for path in plan.paths))
+    return plan.trimmed()
 
 
 def _shorten_once(plan: Plan, robot: int) -> Plan | None:
@@ -76,10 +76,3 @@ def _shorten_once(plan: Plan, robot: int) -> Plan | None:
         if _conflict_count(trial, robot) <= baseline:
             return trial
     return None
-
-
-def _trim_goal_waits(path: Path) -> Path:
-    end = len(path)
-    while end > 1 and path[end - 2] == path[-1]:
-        end -= 1
-    return path[:end]

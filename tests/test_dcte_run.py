@@ -1,0 +1,75 @@
+"""dcte-run end to end, in a subprocess as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.world import load_scenario
+
+REQUIRED_KEYS = {
+    "scenario",
+    "pipeline",
+    "seed",
+    "success",
+    "paths",
+    "sum_of_costs",
+    "makespan",
+    "wall_time_s",
+    "env_steps",
+    "stages",
+}
+
+
+def dcte_run(tmp_path, *overrides, timeout=300):
+    run_dir = tmp_path / "run"
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", *overrides]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    return completed, run_dir
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["paper3", "corridor"])
+def test_dcte_run_plans_validates_and_writes_its_outputs(tmp_path, scenario):
+    completed, run_dir = dcte_run(tmp_path, f"scenario={scenario}", "n_jobs=2")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert REQUIRED_KEYS <= set(result)
+    assert completed.returncode == (0 if result["success"] else 1), completed.stderr
+    assert result["success"], result["failure"]
+    # the result is what an independent check accepts, and its figures are the plan's
+    loaded = load_scenario(scenario)
+    plan = Plan.from_lists(result["paths"])
+    assert plan_faults(loaded, plan) == []
+    assert result["sum_of_costs"] == plan.sum_of_costs and result["makespan"] == plan.makespan
+    assert result["scenario"]["map"] == loaded.map_rows()
+    assert result["env_steps"] == sum(stage["env_steps"] for stage in result["stages"]) > 0
+    assert {stage["name"] for stage in result["stages"]} >= {
+        "decentralized_planning",
+        "conflict_detection",
+        "execution",
+    }
+    assert (run_dir / "plan.png").stat().st_size > 0
+    assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))
+    assert (run_dir / "models" / "stage1_robot1.zip").is_file()
+    assert "validated plan" in completed.stdout
+
+
+def test_stages_swap_from_the_command_line(tmp_path):
+    completed, run_dir = dcte_run(
+        tmp_path, "pipeline/plan_individually=astar", "pipeline/replan=prioritized", "plot=false"
+    )
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["sum_of_costs"] == 28 and result["env_steps"] == 0
+    assert result["stages"][0]["planner"] == "astar"
+
+
+def test_bad_scenario_file_is_one_line_and_exit_status_2(tmp_path):
+    completed, run_dir = dcte_run(tmp_path, f"scenario.path={tmp_path / 'absent.yaml'}")
+    assert completed.returncode == 2
+    assert completed.stderr.strip().count("\n") == 0 and "absent.yaml: no such file" in completed.stderr
+    assert "Traceback" not in completed.stderr
+    assert not (run_dir / "result.json").exists()

@@ -1,0 +1,134 @@
+import numpy as np
+import pytest
+
+from dcte_sb3.config import load_group_config
+from dcte_sb3.pipeline.dcte import DCTEPipeline
+from dcte_sb3.pipeline.execute import GridExecutor
+from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
+from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.pipeline.replan import collision_area, confirmed_obstacles, replan_jointly, replan_prioritized
+from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.world import ObstacleEvent, make_scenario
+
+
+@pytest.fixture
+def context():
+    return RunContext(agent=load_group_config("agent", "tuned"), seed=0, n_jobs=1)
+
+
+def astar_plan(scenario):
+    problem = PlanningProblem.from_scenario(scenario)
+    individual = astar_individual_paths(problem, range(scenario.n_robots), None)
+    return problem, Plan(tuple(individual.paths[r] for r in range(scenario.n_robots)))
+
+
+def test_paper3_individual_paths_conflict_only_between_robots_1_and_3(paper3):
+    _, plan = astar_plan(paper3)
+    conflicts = detect_conflicts(plan)
+    assert {c.robots for c in conflicts} == {(0, 2)}  # robot 2 passes first: no conflict
+    assert conflicts[0].kind == "vertex" and conflicts[0].cells == ((4, 4),) and conflicts[0].t == 4
+
+
+def test_collision_area_covers_the_conflict_and_both_segments(paper3):
+    problem, plan = astar_plan(paper3)
+    area = collision_area(problem, plan, (0, 2), detect_conflicts(plan), margin=2)
+    assert area.robots == (0, 2) and (area.t_start, area.t_end) == (2, 6)
+    assert area.rows == (2, 7) and area.cols == (2, 7)
+    assert area.contains((4, 4)) and area.to_local((4, 4)) == (2, 2) and area.to_global((0, 0)) == (2, 2)
+
+
+def test_confirmed_paths_become_reservations_or_static_obstacles(paper3):
+    problem, plan = astar_plan(paper3)
+    # make robot 2's confirmed path run through the area: pretend the cluster is robots 1 and 3
+    # but with a window reaching row 7
+    area = collision_area(problem, plan, (0, 2), detect_conflicts(plan), margin=3)
+    static, reservations = confirmed_obstacles(problem, plan, area, "both", safety_margin=0)
+    row7 = 7 - area.rows[0]
+    assert static[row7].any()  # robot 2's row is blocked for the cluster (the paper's way)
+    local = area.to_local((7, 4))
+    # robot 2 passes (7, 4) at t = 4, i.e. local step 4 - t_start
+    assert reservations.holder[4 - area.t_start][local] != -1
+    assert reservations.holder[4 - area.t_start + 1][local] == -1
+
+
+def test_dcte_with_classical_stages_finds_the_optimum_on_paper3(paper3):
+    pipeline = DCTEPipeline(astar_individual_paths, replan_prioritized)
+    result = pipeline.run(paper3, RunContext(agent=None))
+    assert result.success and result.faults == []
+    assert result.plan.sum_of_costs == 28  # the stated optimum: one robot waits one step
+    assert [s.name for s in result.stages][:3] == ["decentralized_planning", "conflict_detection", "joint_replanning"]
+
+
+def test_joint_dqn_replans_the_paper3_conflict(paper3, context):
+    problem, plan = astar_plan(paper3)
+    conflicts = detect_conflicts(plan)
+    replan = replan_jointly(
+        problem,
+        plan,
+        (0, 2),
+        conflicts,
+        context,
+        env={"terminate_on_collision": False, "time_feature": True},
+        model={"policy_kwargs": {"net_arch": [128]}},
+    )
+    assert replan.segments is not None, replan.report.details
+    from dcte_sb3.pipeline.splice import splice_paths
+
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
+    assert detect_conflicts(spliced) == []
+    assert plan_faults(paper3, spliced) == []
+
+
+def test_a_cluster_too_large_is_refused_honestly(paper3, context):
+    problem, plan = astar_plan(paper3)
+    replan = replan_jointly(problem, plan, (0, 2), detect_conflicts(plan), context, max_robots=1)
+    assert replan.segments is None and not replan.report.success
+    assert "exceed max_robots=1" in replan.report.details["reason"]
+
+
+def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):
+    problem, plan = astar_plan(paper3)  # robots 1 and 3 still collide in [4, 4]
+    execution = GridExecutor()(problem, plan, ())
+    assert not execution.success
+    assert any("vertex collision" in c for c in execution.collisions)
+
+
+def test_new_obstacle_sends_the_affected_robot_back_to_planning():
+    grid = np.zeros((5, 5), dtype=bool)
+    scenario = make_scenario(
+        grid,
+        [((0, 0), (0, 4)), ((4, 0), (4, 4))],
+        events=[ObstacleEvent(2, ((0, 3),))],  # appears on robot 1's row ahead of it
+    )
+    pipeline = DCTEPipeline(astar_individual_paths, replan_prioritized)
+    result = pipeline.run(scenario, RunContext(agent=None))
+    assert result.success, result.failure
+    assert result.replans_after_events == 1
+    assert result.applied_events == (ObstacleEvent(2, ((0, 3),)),)
+    assert (0, 3) not in result.plan.paths[0][2:]
+    assert result.plan.paths[1] == tuple((4, c) for c in range(5))  # unaffected robot kept its path
+    assert plan_faults(scenario, result.plan, result.applied_events) == []
+    # and the validator does see the new obstacle
+    through = Plan.from_lists([[(0, c) for c in range(5)], result.plan.paths[1]])
+    assert any("obstacle since step 2" in f for f in plan_faults(scenario, through, result.applied_events))
+
+
+@pytest.mark.slow
+def test_dcte_with_learned_stages_on_paper3(paper3, context):
+    pipeline = DCTEPipeline(
+        learn_individual_paths,
+        lambda *args, **kwargs: replan_jointly(
+            *args,
+            **kwargs,
+            env={"terminate_on_collision": False, "time_feature": True},
+            model={"policy_kwargs": {"net_arch": [128]}},
+        ),
+    )
+    result = pipeline.run(paper3, context)
+    assert result.success, result.failure
+    assert plan_faults(paper3, result.plan) == []
+    assert result.plan.sum_of_costs <= 30
+    assert result.env_steps > 0
