@@ -36,7 +36,7 @@ def dcte_run(tmp_path, *overrides, timeout=300):
 def test_dcte_run_plans_validates_and_writes_its_outputs(tmp_path, scenario):
     completed, run_dir = dcte_run(tmp_path, f"scenario={scenario}", "n_jobs=2")
     result = json.loads((run_dir / "result.json").read_text())
-    assert REQUIRED_KEYS <= set(result)
+    assert set(result) >= REQUIRED_KEYS
     assert completed.returncode == (0 if result["success"] else 1), completed.stderr
     assert result["success"], result["failure"]
     # the result is what an independent check accepts, and its figures are the plan's

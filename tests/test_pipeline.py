@@ -2,13 +2,13 @@ import numpy as np
 import pytest
 
 from dcte_sb3.config import load_group_config
+from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.dcte import DCTEPipeline
 from dcte_sb3.pipeline.execute import GridExecutor
 from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import collision_area, confirmed_obstacles, replan_jointly, replan_prioritized
-from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ObstacleEvent, make_scenario
 
