@@ -94,7 +94,14 @@ def _app(cfg: DictConfig) -> None:
 
 
 def main() -> None:
-    _app()
+    try:
+        _app()
+    except SystemExit as stop:
+        # Hydra exits with 1 after printing a config error (unknown group option, bad
+        # override) before any job ran: that is bad input.
+        if stop.code not in (0, None) and not _exit_codes:
+            sys.exit(EXIT_BAD_INPUT)
+        raise
     sys.exit(max(_exit_codes, default=EXIT_SUCCESS))
 
 

@@ -89,7 +89,8 @@ class GridExecutor:
         report = StageReport(
             STAGE,
             time.perf_counter() - start,
-            success=interrupted_at is None and all(reached) and not collisions,
+            # An interruption by new obstacles is not a failure: planning resumes from there.
+            success=not collisions and (interrupted_at is not None or all(reached)),
             details={
                 "executor": self.name,
                 "steps": end,
