@@ -45,8 +45,11 @@ def main() -> None:
             seconds = time.perf_counter() - started
             cost = result.plan.sum_of_costs if result.success else None
             rows.append((seed, result.success, cost, seconds, result.env_steps))
-            print(f"seed {seed:2d}: success {result.success}, sum of costs {cost}, {seconds:.1f} s, "
-                  f"{result.env_steps:,} env steps{'' if result.success else ' - ' + str(result.failure)}", flush=True)
+            print(
+                f"seed {seed:2d}: success {result.success}, sum of costs {cost}, {seconds:.1f} s, "
+                f"{result.env_steps:,} env steps{'' if result.success else ' - ' + str(result.failure)}",
+                flush=True,
+            )
     solved = [row for row in rows if row[1]]
     times = [row[3] for row in rows]
     costs = [row[2] for row in solved]
@@ -54,8 +57,10 @@ def main() -> None:
     print("| runs | success | median SoC | worst SoC / 28 | median wall s | max wall s | median env steps |")
     print("|---|---|---|---|---|---|---|")
     worst = max(costs) / OPTIMUM if costs else float("nan")
-    print(f"| {len(rows)} | {len(solved)}/{len(rows)} | {statistics.median(costs) if costs else '-'} | {worst:.3f} | "
-          f"{statistics.median(times):.1f} | {max(times):.1f} | {statistics.median(r[4] for r in rows):,.0f} |")
+    print(
+        f"| {len(rows)} | {len(solved)}/{len(rows)} | {statistics.median(costs) if costs else '-'} | {worst:.3f} | "
+        f"{statistics.median(times):.1f} | {max(times):.1f} | {statistics.median(r[4] for r in rows):,.0f} |"
+    )
 
 
 if __name__ == "__main__":

@@ -6,9 +6,15 @@ from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.dcte import DCTEPipeline
 from dcte_sb3.pipeline.execute import GridExecutor
 from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
-from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.plan import Conflict, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, confirmed_obstacles, replan_jointly, replan_prioritized
+from dcte_sb3.pipeline.replan import (
+    collision_area,
+    confirmed_obstacles,
+    earliest_robots,
+    replan_jointly,
+    replan_prioritized,
+)
 from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ObstacleEvent, make_scenario
 
@@ -64,15 +70,7 @@ def test_dcte_with_classical_stages_finds_the_optimum_on_paper3(paper3):
 def test_joint_dqn_replans_the_paper3_conflict(paper3, context):
     problem, plan = astar_plan(paper3)
     conflicts = detect_conflicts(plan)
-    replan = replan_jointly(
-        problem,
-        plan,
-        (0, 2),
-        conflicts,
-        context,
-        env={"terminate_on_collision": False, "time_feature": True},
-        model={"policy_kwargs": {"net_arch": [128]}},
-    )
+    replan = replan_jointly(problem, plan, (0, 2), conflicts, context)
     assert replan.segments is not None, replan.report.details
     from dcte_sb3.pipeline.splice import splice_paths
 
@@ -82,11 +80,22 @@ def test_joint_dqn_replans_the_paper3_conflict(paper3, context):
     assert plan_faults(paper3, spliced) == []
 
 
-def test_a_cluster_too_large_is_refused_honestly(paper3, context):
+def test_a_large_cluster_is_replanned_from_its_earliest_conflicts():
+    conflicts = [
+        Conflict("vertex", (2, 3), 7, ((1, 1),)),
+        Conflict("vertex", (0, 1), 2, ((0, 0),)),
+        Conflict("swap", (1, 2), 4, ((0, 1), (0, 2))),
+    ]
+    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=2) == (0, 1)
+    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=3) == (0, 1, 2)
+    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=4) == (0, 1, 2, 3)
+
+
+def test_max_robots_below_two_is_refused_honestly(paper3, context):
     problem, plan = astar_plan(paper3)
     replan = replan_jointly(problem, plan, (0, 2), detect_conflicts(plan), context, max_robots=1)
     assert replan.segments is None and not replan.report.success
-    assert "exceed max_robots=1" in replan.report.details["reason"]
+    assert "max_robots=1" in replan.report.details["reason"]
 
 
 def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):
@@ -118,15 +127,7 @@ def test_new_obstacle_sends_the_affected_robot_back_to_planning():
 
 @pytest.mark.slow
 def test_dcte_with_learned_stages_on_paper3(paper3, context):
-    pipeline = DCTEPipeline(
-        learn_individual_paths,
-        lambda *args, **kwargs: replan_jointly(
-            *args,
-            **kwargs,
-            env={"terminate_on_collision": False, "time_feature": True},
-            model={"policy_kwargs": {"net_arch": [128]}},
-        ),
-    )
+    pipeline = DCTEPipeline(learn_individual_paths, replan_jointly)
     result = pipeline.run(paper3, context)
     assert result.success, result.failure
     assert plan_faults(paper3, result.plan) == []

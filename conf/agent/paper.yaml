@@ -24,6 +24,8 @@ model:
 env:
   observation: relative          # the paper's kind of input: position relative to the goal
   reward_shaping: false          # the paper's rewards only: +1 goal, 0 move, -1 collision or start
+joint_env: {}                    # the joint env as the paper: collisions end episodes
+joint_model: {}                  # the same 10-neuron network for the joint DQN
 n_envs: 1
 single_robot_timesteps: 16000
 joint_timesteps: 16000           # paper: 16 000 training steps for the joint replanning

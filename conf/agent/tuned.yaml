@@ -21,9 +21,17 @@ model:
     alpha: 0.6
     beta0: 0.4
 env:
-  observation: onehot            # paper-like relative input failed to learn an 8x8 maze
+  observation: onehot            # paper-like relative: 10 of 40 warehouse runs (benchmarks/)
   reward_shaping: true           # +1 per step closer, -1 per step away (see SingleRobotGridEnv)
   shaping_gamma: 1.0
+joint_env:                       # stage 3's joint env, over env above
+  # Bumping robots stay in place instead of ending the episode: in a probe on the corridor
+  # case this turned 0 of 3 seeds into 3 of 3.
+  terminate_on_collision: false
+  time_feature: true             # reservations make the right move depend on the clock
+joint_model:                     # stage 3's model, over model above
+  policy_kwargs:
+    net_arch: [128]              # 5**k joint actions from k one-hot grids
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
 single_robot_timesteps: 16000
 joint_timesteps: 30000

@@ -78,6 +78,24 @@ def collision_area(
     )
 
 
+def earliest_robots(cluster: Sequence[int], conflicts: Sequence[Conflict], max_robots: int) -> tuple[int, ...]:
+    """At most ``max_robots`` robots of ``cluster``, taken conflict by conflict in time order.
+
+    A large cluster is replanned piece by piece: the robots of its earliest conflicts first, the
+    others keeping their paths as confirmed ones; the next round of conflict detection takes up
+    what is left.
+    """
+    if len(cluster) <= max_robots:
+        return tuple(sorted(cluster))
+    chosen: list[int] = []
+    for conflict in sorted(conflicts, key=lambda c: c.t):
+        new = [robot for robot in conflict.robots if robot in cluster and robot not in chosen]
+        if not set(conflict.robots) <= set(cluster) or len(chosen) + len(new) > max_robots:
+            continue
+        chosen += new
+    return tuple(sorted(chosen))
+
+
 def confirmed_obstacles(
     problem: PlanningProblem, plan: Plan, area: CollisionArea, confirmed_as: ConfirmedAs, safety_margin: int
 ) -> tuple[np.ndarray | None, SpaceTimeReservations | None]:
@@ -124,23 +142,26 @@ def replan_jointly(
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
     :param growth: added to ``margin`` at each further attempt.
     :param max_attempts: attempts before the cluster is reported as failed.
-    :param max_robots: largest cluster replanned jointly (``5**max_robots`` joint actions).
+    :param max_robots: most robots replanned jointly (``5**max_robots`` joint actions); of a
+        larger cluster, the robots of its earliest conflicts (see :func:`earliest_robots`).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
-    :param env: joint-env options over the agent's ``env`` section.
-    :param model: model arguments over the agent's ``model`` section (e.g. a wider net).
+    :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
+    :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     """
     start = time.perf_counter()
-    details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
-    area = collision_area(problem, plan, cluster, conflicts, margin)
-    if len(cluster) > max_robots:
-        details["reason"] = f"{len(cluster)} robots exceed max_robots={max_robots} ({5 ** len(cluster)} joint actions)"
+    details: dict[str, Any] = {"planner": "joint_per_dqn", "cluster": [robot + 1 for robot in cluster], "attempts": []}
+    chosen = earliest_robots(cluster, conflicts, max_robots)
+    details["robots"] = [robot + 1 for robot in chosen]
+    if len(chosen) < 2:
+        details["reason"] = f"max_robots={max_robots} leaves no pair of robots to replan jointly"
+        area = collision_area(problem, plan, cluster, conflicts, margin)
         return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, 0, False, details))
+    cluster = chosen
 
     agent = context.agent.copy()
-    if model:
-        agent.model = OmegaConf.merge(agent.model, model)
-    options = env_options(agent) | dict(env or {})
+    agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
+    options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
     env_steps = 0
     for attempt in range(max_attempts):
         area = collision_area(problem, plan, cluster, conflicts, margin + attempt * growth)

@@ -8,11 +8,5 @@ max_attempts: 3
 max_robots: 4                      # 5**4 = 625 joint actions at most
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
-env:
-  # Bumping robots stay in place instead of ending the episode: in a probe on the corridor
-  # case this turned 0 of 3 seeds into 3 of 3.
-  terminate_on_collision: false
-  time_feature: true               # reservations make the right move depend on the clock
-model:
-  policy_kwargs:
-    net_arch: [128]
+env: {}                            # joint-env options over the agent's env and joint_env
+model: {}                          # model arguments over the agent's model and joint_model
