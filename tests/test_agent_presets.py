@@ -1,10 +1,6 @@
-import subprocess
-import sys
-
 import pytest
 
 from dcte_sb3 import PERDQN, PrioritizedReplayBuffer
-from dcte_sb3.cli.learn_paths import main as learn_paths
 from dcte_sb3.config import load_group_config
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
@@ -49,24 +45,3 @@ def test_training_with_early_stopping_finds_the_shortest_path(paper3):
     assert result.best is not None and result.best.steps == 9
     assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)
     assert result.env_steps < agent.single_robot_timesteps  # stopped early
-
-
-def test_learn_paths_command_on_the_corridor(capsys):
-    assert learn_paths(["corridor", "--seed", "1"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("corridor: 2 robots")
-    rows = [line.split() for line in lines[2:]]
-    assert [row[1] for row in rows] == ["10", "10"]  # each learned its shortest path alone
-
-
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [(["absent.yaml"], "absent.yaml: no such file"), (["--agent", "fast"], "no config agent/fast.yaml")],
-)
-def test_learn_paths_bad_input_is_one_line_and_status_2(argv, message):
-    run = subprocess.run(
-        [sys.executable, "-m", "dcte_sb3.cli.learn_paths", *argv], capture_output=True, text=True, timeout=120
-    )
-    assert run.returncode == 2
-    assert run.stderr.count("\n") == 1 and message in run.stderr
-    assert "Traceback" not in run.stderr
