@@ -15,11 +15,11 @@ import statistics
 
 import torch as th
 from omegaconf import OmegaConf
+from per_overhead import solve_runs
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.rl.agent import env_options, model_factory
-from dcte_sb3.rl.training import train_on_grid
-from dcte_sb3.world import distance_map, load_scenario
+from dcte_sb3.rl.agent import model_factory
+from dcte_sb3.world import load_scenario
 
 
 def main() -> None:
@@ -37,26 +37,7 @@ def main() -> None:
         for encoder in args.encoders:
             agent = load_group_config("agent", args.agent)
             OmegaConf.update(agent, "env.observation", encoder)
-            budget = agent.single_robot_timesteps
-            steps, solved, optimal = [], 0, 0
-            for robot, spec in enumerate(scenario.robots):
-                shortest = distance_map(scenario.grid, spec.goal)[spec.start]
-                for seed in range(args.seeds):
-                    result = train_on_grid(
-                        lambda robot=robot, scenario=scenario, agent=agent: scenario.single_robot_env(
-                            robot, **env_options(agent)
-                        ),
-                        model_factory(agent),
-                        total_timesteps=budget,
-                        n_envs=agent.n_envs,
-                        seed=seed,
-                        check_freq=100,
-                        patience=0,
-                    )
-                    found = result.best is not None
-                    solved += found
-                    optimal += found and result.best.steps == shortest
-                    steps.append(result.first_success_step if found else budget)
+            steps, solved, optimal = solve_runs(scenario, agent, model_factory(agent), args.seeds)
             runs = len(steps)
             median = statistics.median(steps)
             print(f"| {scenario_name} | {encoder} | {solved}/{runs} | {optimal}/{runs} | {median:,.0f} |")

@@ -87,28 +87,37 @@ def steps_to_solve(agent, factories, scenarios: list[str], seeds: int) -> None:
     for scenario_name in scenarios:
         scenario = load_scenario(scenario_name)
         for name, factory in factories.items():
-            steps, solved, optimal = [], 0, 0
-            for robot in range(scenario.n_robots):
-                shortest = distance_map(scenario.grid, scenario.robots[robot].goal)[scenario.robots[robot].start]
-                for seed in range(seeds):
-                    result = train_on_grid(
-                        lambda scenario=scenario, robot=robot: scenario.single_robot_env(robot, **env_options(agent)),
-                        factory,
-                        total_timesteps=budget,
-                        n_envs=agent.n_envs,
-                        seed=seed,
-                        check_freq=100,
-                        patience=0,
-                    )
-                    found = result.first_success_step is not None
-                    solved += found
-                    optimal += found and result.best.steps == shortest
-                    steps.append(result.first_success_step if found else budget)
+            steps, solved, optimal = solve_runs(scenario, agent, factory, seeds)
             runs = len(steps)
             print(
                 f"| {scenario_name} | {name} | {solved}/{runs} | {statistics.median(steps):,.0f} | "
                 f"{statistics.fmean(steps):,.0f} | {optimal}/{runs} |"
             )
+
+
+def solve_runs(scenario, agent, factory, seeds: int) -> tuple[list[int], int, int]:
+    """Train every single robot of ``scenario`` for each seed until its greedy rollout first
+    solves (checked every 100 steps). Returns the steps to solve (the budget for a run that
+    never does), how many runs solved, and how many of those found a shortest path."""
+    budget = agent.single_robot_timesteps
+    steps, solved, optimal = [], 0, 0
+    for robot, spec in enumerate(scenario.robots):
+        shortest = distance_map(scenario.grid, spec.goal)[spec.start]
+        for seed in range(seeds):
+            result = train_on_grid(
+                lambda robot=robot: scenario.single_robot_env(robot, **env_options(agent)),
+                factory,
+                total_timesteps=budget,
+                n_envs=agent.n_envs,
+                seed=seed,
+                check_freq=100,
+                patience=0,
+            )
+            found = result.best is not None
+            solved += found
+            optimal += found and result.best.steps == shortest
+            steps.append(result.first_success_step if found else budget)
+    return steps, solved, optimal
 
 
 if __name__ == "__main__":

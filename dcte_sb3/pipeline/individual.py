@@ -118,15 +118,7 @@ def learn_individual_paths(
         per_robot[str(robot + 1)] = {"env_steps": steps, "wall_time_s": round(seconds, 3)}
         if path is not None:
             paths[robot] = path
-    failed = tuple(robot for robot in robots if robot not in paths)
-    report = StageReport(
-        name=STAGE,
-        wall_time_s=time.perf_counter() - start,
-        env_steps=env_steps,
-        success=not failed,
-        details={"planner": "per_dqn", "robots": per_robot, "failed": [robot + 1 for robot in failed]},
-    )
-    return IndividualPaths(paths=paths, failed=failed, report=report)
+    return _stage_output(robots, paths, start, env_steps, {"planner": "per_dqn", "robots": per_robot})
 
 
 def astar_individual_paths(
@@ -139,11 +131,18 @@ def astar_individual_paths(
         path = shortest_path(problem.grid, problem.starts[robot], problem.goals[robot])
         if path is not None:
             paths[robot] = path
+    return _stage_output(robots, paths, start, 0, {"planner": "astar"})
+
+
+def _stage_output(
+    robots: Sequence[int], paths: dict[int, Path], started: float, env_steps: int, details: dict
+) -> IndividualPaths:
     failed = tuple(robot for robot in robots if robot not in paths)
     report = StageReport(
         name=STAGE,
-        wall_time_s=time.perf_counter() - start,
+        wall_time_s=time.perf_counter() - started,
+        env_steps=env_steps,
         success=not failed,
-        details={"planner": "astar", "failed": [robot + 1 for robot in failed]},
+        details=details | {"failed": [robot + 1 for robot in failed]},
     )
     return IndividualPaths(paths=paths, failed=failed, report=report)
