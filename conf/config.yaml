@@ -13,6 +13,7 @@ seed: 0
 n_jobs: 2              # worker processes for stage 1 (one torch thread each)
 progress_bar: true     # SB3's progress bar for each training (stage 1 only when n_jobs is 1)
 plot: true             # write plan.png
+optimum_time_limit_s: 10  # CBS time for result.json's optimal_sum_of_costs (0: skip)
 
 hydra:
   job:

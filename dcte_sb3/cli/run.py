@@ -23,7 +23,9 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.config import CONF_DIR
+from dcte_sb3.pipeline.base import PlanningInputError
 from dcte_sb3.pipeline.problem import RunContext
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
@@ -50,6 +52,14 @@ def _instantiate(config: DictConfig, what: str):
         raise BadInput(f"{what}: {error}") from None
 
 
+def reference_optimum(scenario, time_limit_s: float) -> int | None:
+    """The optimal sum of costs by CBS (ignoring obstacle events), or ``None`` past the limit."""
+    if time_limit_s <= 0:
+        return None
+    search = conflict_based_search(scenario.grid, scenario.starts, scenario.goals, time_limit_s)
+    return None if search.plan is None else search.plan.sum_of_costs
+
+
 def run(cfg: DictConfig, run_dir: Path) -> int:
     """One job: plan, execute, validate, write the outputs; returns the exit status."""
     th.set_num_threads(1)
@@ -63,10 +73,19 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         agent=cfg.agent, seed=int(cfg.seed), n_jobs=int(cfg.n_jobs), run_dir=run_dir, progress_bar=cfg.progress_bar
     )
     print(f"dcte-run: {pipeline.name} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
-    result = pipeline.run(scenario, context, executor)
+    try:
+        result = pipeline.run(scenario, context, executor)
+    except PlanningInputError as error:
+        raise BadInput(str(error)) from None
     wall_time = time.perf_counter() - started
     record = result_record(
-        scenario, pipeline.name, int(cfg.seed), result, wall_time, agent=OmegaConf.to_container(cfg.agent)
+        scenario,
+        pipeline.name,
+        int(cfg.seed),
+        result,
+        wall_time,
+        optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
+        agent=OmegaConf.to_container(cfg.agent),
     )
     write_result(run_dir, record)
     if cfg.plot:

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from dcte_sb3.pipeline.dcte import PipelineResult
+from dcte_sb3.pipeline.base import PipelineResult
 from dcte_sb3.world.scenario import Scenario
 
 RESULT_FILE = "result.json"

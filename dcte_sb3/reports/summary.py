@@ -5,7 +5,7 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from dcte_sb3.pipeline.dcte import PipelineResult
+from dcte_sb3.pipeline.base import PipelineResult
 from dcte_sb3.world.grid import distance_map
 from dcte_sb3.world.scenario import Scenario
 

@@ -1,0 +1,1 @@
+"""What DCTE is compared with: a plain joint-action DQN and Conflict-Based Search."""

@@ -1,0 +1,67 @@
+"""``pipeline=joint_dqn``: one PERDQN over all robots' joint actions, the paper's reference [22].
+
+The same agent preset, early-stopping rule, executor and validator as DCTE, on the whole map
+from every start to every goal in one :class:`JointActionGridEnv` (5**n joint actions). The
+budget grows with the number of robots: ``timesteps_per_robot * n``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from omegaconf import OmegaConf
+
+from dcte_sb3.envs import JointActionGridEnv
+from dcte_sb3.pipeline.base import Pipeline, PlanningInputError
+from dcte_sb3.pipeline.individual import robot_seed
+from dcte_sb3.pipeline.plan import Plan, StageReport
+from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.training import train_on_grid
+
+
+@dataclass
+class JointDQNPipeline(Pipeline):
+    """:param timesteps_per_robot: training budget per robot; the run trains ``n`` times this.
+    :param max_joint_actions: largest ``5**n`` it accepts; above it the run is refused as bad
+        input, pointing to DCTE, which only ever trains joint actions for a collision area."""
+
+    timesteps_per_robot: int = 30_000
+    max_joint_actions: int = 5**5
+    max_event_replans: int = 5
+    name: str = "joint_dqn"
+
+    def plan(self, problem, robots, keep, context, stages, areas, round_name):
+        n = problem.n_robots
+        if 5**n > self.max_joint_actions:
+            raise PlanningInputError(
+                f"pipeline=joint_dqn: {n} robots make 5**{n} = {5**n:,} joint actions, above "
+                f"max_joint_actions={self.max_joint_actions:,}; use pipeline=dcte, which trains joint "
+                f"actions only for the robots of a collision area"
+            )
+        started = time.perf_counter()
+        agent = context.agent.copy()
+        agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {})
+        options = env_options(agent) | dict(agent.get("joint_env") or {})
+        budget = self.timesteps_per_robot * n
+        early = agent.early_stopping
+        result = train_on_grid(
+            lambda: JointActionGridEnv(problem.grid, problem.starts, problem.goals, **options),
+            model_factory(agent),
+            total_timesteps=budget,
+            n_envs=int(agent.n_envs),
+            seed=robot_seed(context.seed, 10_000),
+            check_freq=int(early.check_freq),
+            patience=early.patience,
+            tensorboard_log=context.tensorboard_dir,
+            tb_log_name=f"{round_name.removesuffix('stage1')}joint_dqn",
+            progress_bar=context.progress_bar,
+            model_path=None if context.models_dir is None else str(context.models_dir / f"{round_name}_joint_dqn.zip"),
+        )
+        solved = result.best is not None
+        details = {"planner": "joint_per_dqn", "robots": n, "joint_actions": 5**n, "budget": budget}
+        stages.append(StageReport("joint_dqn", time.perf_counter() - started, result.env_steps, solved, details))
+        if not solved:
+            return None, f"joint DQN learned no collision-free plan in {budget:,} steps"
+        plan = Plan(tuple(tuple(result.best.path(robot)) for robot in range(n)))
+        return plan.trimmed(), None
