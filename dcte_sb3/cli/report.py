@@ -1,6 +1,6 @@
 """``dcte-report DIR...``: compare pipelines over the ``result.json`` files under some directories.
 
-    dcte-report runs/multirun/2026-12-12_10-00-00-000000 [--out report_dir]
+    dcte-report runs/multirun/2026-12-12_10-00-00-000000 [--out report_dir] [--by robots]
 
 Prints one Markdown table per scenario (a row per pipeline: runs, success rate, median and range
 of wall time and env steps, median sum of costs and its ratio to the optimum, and how many times
@@ -76,11 +76,13 @@ def _read(path: Path) -> Run:
     )
 
 
-def summarise(runs: list[Run]) -> list[dict]:
-    """One row per (scenario, pipeline)."""
+def summarise(runs: list[Run], by: str = "scenario") -> list[dict]:
+    """One row per (scenario, pipeline), or with ``by="robots"`` per (robot count, pipeline)
+    over all scenarios with that many robots (for sweeps over random instances)."""
     groups: dict[tuple[str, str], list[Run]] = defaultdict(list)
     for run in runs:
-        groups[(run.scenario, run.pipeline)].append(run)
+        key = run.scenario if by == "scenario" else f"{run.n_robots} robots"
+        groups[(key, run.pipeline)].append(run)
     rows = []
     for (scenario, pipeline), members in sorted(groups.items()):
         times = [r.wall_time_s for r in members]
@@ -185,13 +187,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="dcte-report", description=__doc__.splitlines()[0])
     parser.add_argument("directories", nargs="+", type=Path, help="directories holding result.json files")
     parser.add_argument("--out", type=Path, default=None, help="where report.csv and report.png go")
+    parser.add_argument("--by", choices=["scenario", "robots"], default="scenario", help="what a table groups")
     args = parser.parse_args(argv)
     try:
         runs = load_runs(args.directories)
     except ReportInputError as error:
         print(f"dcte-report: {error}", file=sys.stderr)
         return 2
-    rows = summarise(runs)
+    rows = summarise(runs, by=args.by)
     print(markdown(rows))
     out = args.out or args.directories[0]
     out.mkdir(parents=True, exist_ok=True)
