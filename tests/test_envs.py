@@ -234,9 +234,12 @@ def test_start_time_aligns_with_reservations():
     assert single(reservations=reservations, start_time=0).step(RIGHT)[1] == 0.0
 
 
-def test_from_paths_rejects_conflicting_confirmed_paths():
+def test_from_paths_rejects_conflicting_confirmed_paths_unless_told():
+    paths = [[(0, 0), (0, 1)], [(0, 2), (0, 1)]]
     with pytest.raises(ValueError, match="both hold cell"):
-        SpaceTimeReservations.from_paths([[(0, 0), (0, 1)], [(0, 2), (0, 1)]], (3, 4))
+        SpaceTimeReservations.from_paths(paths, (3, 4))
+    kept = SpaceTimeReservations.from_paths(paths, (3, 4), overlap="keep_first")
+    assert kept.holder[1, 0, 1] == 0 and kept.holder[0, 0, 2] == 1
 
 
 def test_path_footprint_with_margin():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
 from dcte_sb3.pipeline.dcte import DCTEPipeline
 from dcte_sb3.pipeline.execute import GridExecutor
 from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
@@ -133,3 +133,15 @@ def test_dcte_with_learned_stages_on_paper3(paper3, context):
     assert plan_faults(paper3, result.plan) == []
     assert result.plan.sum_of_costs <= 30
     assert result.env_steps > 0
+
+
+def test_a_cluster_replans_around_another_cluster_still_in_conflict():
+    # two crossings far apart: replanning the first sees the second's conflicting paths
+    scenario = make_scenario(
+        np.zeros((7, 7), dtype=bool),
+        [((0, 1), (2, 1)), ((1, 0), (1, 2)), ((4, 5), (6, 5)), ((5, 4), (5, 6))],
+    )
+    problem, plan = astar_plan(scenario)
+    assert cluster_conflicts(detect_conflicts(plan)) == [(0, 1), (2, 3)]
+    result = DCTEPipeline(astar_individual_paths, replan_prioritized).run(scenario, RunContext(agent=None))
+    assert result.success, result.failure

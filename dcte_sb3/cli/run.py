@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import hydra
@@ -110,6 +111,11 @@ def _app(cfg: DictConfig) -> None:
     except BadInput as error:
         print(f"dcte-run: {error}", file=sys.stderr)
         _exit_codes.append(EXIT_BAD_INPUT)
+    except Exception as error:  # noqa: BLE001 - one broken job must not end a whole sweep
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "error.txt").write_text(traceback.format_exc())
+        print(f"dcte-run: internal error: {error!r} (traceback in {run_dir / 'error.txt'})", file=sys.stderr)
+        _exit_codes.append(EXIT_FAILED)
 
 
 def main() -> None:

@@ -43,8 +43,17 @@ class SpaceTimeReservations:
         return self.holder.shape[0]
 
     @classmethod
-    def from_paths(cls, paths: Sequence[Sequence[Cell]], shape: tuple[int, int]) -> SpaceTimeReservations:
-        """Reserve each confirmed path's cell at each step; path i is holder i; robots stay at their ends."""
+    def from_paths(
+        cls, paths: Sequence[Sequence[Cell]], shape: tuple[int, int], overlap: str = "raise"
+    ) -> SpaceTimeReservations:
+        """Reserve each path's cell at each step; path i is holder i; robots stay at their ends.
+
+        :param overlap: what to do when two paths hold one cell at one step: ``raise`` a
+            ``ValueError`` (confirmed paths never do), or ``keep_first`` (the earlier path holds
+            it), for paths that are not all conflict-free yet.
+        """
+        if overlap not in ("raise", "keep_first"):
+            raise ValueError(f"overlap must be 'raise' or 'keep_first', got {overlap!r}")
         if not paths or any(len(path) == 0 for path in paths):
             raise ValueError("from_paths needs at least one non-empty path")
         horizon = max(len(path) for path in paths)
@@ -55,12 +64,13 @@ class SpaceTimeReservations:
             steps = np.arange(horizon)
             taken = holder[steps, padded[:, 0], padded[:, 1]]
             clash = taken != FREE
-            if clash.any():
+            if clash.any() and overlap == "raise":
                 t = int(np.argmax(clash))
                 raise ValueError(
                     f"confirmed paths {int(taken[t])} and {index} both hold cell {padded[t].tolist()} at step {t}"
                 )
-            holder[steps, padded[:, 0], padded[:, 1]] = index
+            free = ~clash
+            holder[steps[free], padded[free, 0], padded[free, 1]] = index
         return cls(holder)
 
     @classmethod

@@ -114,7 +114,11 @@ def confirmed_obstacles(
             for t in (area.t_start, area.t_end):
                 static[area.to_local(plan.position(robot, t))] = False
     if confirmed_as in ("reservations", "both"):
-        full = SpaceTimeReservations.from_paths([plan.paths[robot] for robot in others], problem.grid.shape)
+        # Robots of other clusters may still conflict among themselves: their paths are the best
+        # guess there is, and the next round of conflict detection settles what is left.
+        full = SpaceTimeReservations.from_paths(
+            [plan.paths[robot] for robot in others], problem.grid.shape, overlap="keep_first"
+        )
         first = min(area.t_start, full.horizon - 1)
         reservations = SpaceTimeReservations(full.holder[first:, window[0], window[1]].copy())
     return static, reservations
@@ -220,7 +224,9 @@ def replan_prioritized(
     fixed = [plan.paths[robot] for robot in range(plan.n_robots) if robot not in cluster]
     new_paths: list[Path] = []
     for robot in area.robots:
-        reservations = SpaceTimeReservations.from_paths(fixed, problem.grid.shape) if fixed else None
+        reservations = (
+            SpaceTimeReservations.from_paths(fixed, problem.grid.shape, overlap="keep_first") if fixed else None
+        )
         path = space_time_astar(problem.grid, problem.starts[robot], problem.goals[robot], reservations)
         if path is None:
             details = {"planner": "space_time_astar", "failed_robot": robot + 1}
