@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-#: ``conf/`` at the top of the source tree; the package is installed from it in editable mode.
-CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+_SOURCE_CONF = Path(__file__).resolve().parents[1] / "conf"
+_INSTALLED_CONF = Path(sys.prefix) / "share" / "dcte_sb3" / "conf"
+
+#: ``conf/`` at the top of the source tree (editable installs), else the copy a wheel installs.
+CONF_DIR = _SOURCE_CONF if (_SOURCE_CONF / "config.yaml").is_file() else _INSTALLED_CONF
 
 
 def load_group_config(group: str, name: str) -> DictConfig:
