@@ -73,3 +73,23 @@ def test_bad_scenario_file_is_one_line_and_exit_status_2(tmp_path):
     assert completed.stderr.strip().count("\n") == 0 and "absent.yaml: no such file" in completed.stderr
     assert "Traceback" not in completed.stderr
     assert not (run_dir / "result.json").exists()
+
+
+def _without_times(record):
+    """A result.json without anything measured in seconds."""
+    if isinstance(record, dict):
+        return {k: _without_times(v) for k, v in record.items() if "time" not in k}
+    if isinstance(record, list):
+        return [_without_times(v) for v in record]
+    return record
+
+
+@pytest.mark.slow
+def test_same_config_and_seed_give_the_same_result(tmp_path):
+    records = []
+    for name in ("first", "second"):
+        completed, run_dir = dcte_run(tmp_path / name, "seed=3", "plot=false")
+        assert completed.returncode == 0, completed.stderr
+        records.append(json.loads((run_dir / "result.json").read_text()))
+    assert records[0]["paths"] == records[1]["paths"]
+    assert _without_times(records[0]) == _without_times(records[1])

@@ -41,9 +41,7 @@ def plan_faults(scenario: Scenario, plan: Plan, events: Sequence[ObstacleEvent] 
         for t, (a, b) in enumerate(zip(path, path[1:])):
             if abs(a[0] - b[0]) + abs(a[1] - b[1]) > 1:
                 faults.append(f"robot {robot}: jump from {list(a)} to {list(b)} between steps {t} and {t + 1}")
-    if not faults:
-        faults += _conflict_faults(plan)
-    return faults
+    return faults + _conflict_faults(plan)
 
 
 def _conflict_faults(plan: Plan) -> list[str]:

@@ -1,0 +1,103 @@
+"""Property tests: every success any pipeline reports passes the validator, and the validator
+catches every kind of injected fault."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from dcte_sb3.baselines.cbs import CBSPipeline
+from dcte_sb3.pipeline.dcte import DCTEPipeline
+from dcte_sb3.pipeline.individual import astar_individual_paths
+from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.pipeline.replan import replan_prioritized
+from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.world import ScenarioError, make_scenario
+
+
+@st.composite
+def scenarios(draw, max_side=6, max_robots=4):
+    rows, cols = draw(st.integers(3, max_side)), draw(st.integers(3, max_side))
+    grid = np.array(draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))).reshape(rows, cols)
+    grid &= np.array(draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))).reshape(rows, cols)
+    free = [tuple(map(int, cell)) for cell in np.argwhere(~grid)]
+    assume(len(free) >= 2)
+    n = draw(st.integers(1, min(max_robots, len(free) // 2)))
+    cells = draw(st.permutations(free))[: 2 * n]
+    try:
+        return make_scenario(grid, list(zip(cells[:n], cells[n:])))
+    except ScenarioError:
+        assume(False)
+
+
+PIPELINES = {
+    "dcte (A*, prioritized)": DCTEPipeline(astar_individual_paths, replan_prioritized),
+    "cbs": CBSPipeline(time_limit_s=5),
+}
+
+
+@pytest.mark.parametrize("name", PIPELINES)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(scenario=scenarios())
+def test_every_reported_success_passes_the_validator(name, scenario):
+    result = PIPELINES[name].run(scenario, RunContext(agent=None))
+    if result.success:
+        assert plan_faults(scenario, result.plan) == []
+    else:
+        assert result.failure
+
+
+def _valid_plan(scenario):
+    result = CBSPipeline(time_limit_s=5).run(scenario, RunContext(agent=None))
+    assume(result.success and max(len(p) for p in result.plan.paths) >= 3)
+    return result.plan
+
+
+def _replace(plan, robot, path):
+    paths = list(plan.paths)
+    paths[robot] = tuple(path)
+    return Plan(tuple(paths))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(scenario=scenarios(), data=st.data())
+def test_the_validator_catches_injected_faults(scenario, data):
+    plan = _valid_plan(scenario)
+    assert plan_faults(scenario, plan) == []
+    robot = data.draw(st.integers(0, plan.n_robots - 1))
+    path = list(plan.paths[robot])
+    fault = data.draw(st.sampled_from(["jump", "obstacle", "wrong_goal", "vertex", "swap"]))
+    if fault == "jump":
+        assume(len(path) >= 3)
+        t = data.draw(st.integers(1, len(path) - 2))
+        assume(abs(path[t - 1][0] - path[t + 1][0]) + abs(path[t - 1][1] - path[t + 1][1]) == 2)
+        broken = _replace(plan, robot, path[:t] + path[t + 1 :])
+        expected = "jump"
+    elif fault == "obstacle":
+        obstacles = [tuple(map(int, c)) for c in np.argwhere(scenario.grid)]
+        assume(obstacles)
+        cell = data.draw(st.sampled_from(obstacles))
+        t = data.draw(st.integers(0, len(path) - 1))
+        broken = _replace(plan, robot, path[:t] + [cell] + path[t + 1 :])
+        expected = "obstacle"
+    elif fault == "wrong_goal":
+        assume(len(path) >= 2)
+        broken = _replace(plan, robot, path[:-1])
+        expected = "not its goal"
+    else:
+        assume(plan.n_robots >= 2)
+        other = data.draw(st.integers(0, plan.n_robots - 1).filter(lambda r: r != robot))
+        mate = list(plan.paths[other])
+        if fault == "vertex":
+            # robot follows the other robot's path exactly: same cell at every step
+            broken = _replace(plan, robot, mate)
+            expected = "vertex conflict"
+        else:
+            # the two robots trade places in one step at the start
+            a, b = path[0], mate[0]
+            assume(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1)
+            broken = _replace(_replace(plan, robot, [a, b]), other, [b, a])
+            expected = "swap conflict"
+    faults = plan_faults(scenario, broken)
+    assert any(expected in f for f in faults), (fault, faults)
