@@ -1,8 +1,10 @@
 """dcte-run end to end, in a subprocess as a user runs it."""
 
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -93,3 +95,31 @@ def test_same_config_and_seed_give_the_same_result(tmp_path):
         records.append(json.loads((run_dir / "result.json").read_text()))
     assert records[0]["paths"] == records[1]["paths"]
     assert _without_times(records[0]) == _without_times(records[1])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signal_number", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_run_records_what_it_finished(tmp_path, signal_number):
+    run_dir = tmp_path / "run"
+    command = [
+        sys.executable,
+        "-m",
+        "dcte_sb3.cli.run",
+        f"hydra.run.dir={run_dir}",
+        "progress_bar=false",
+        "scenario=warehouse",
+        "n_jobs=1",
+        "agent.early_stopping.patience=null",
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((run_dir / "models").glob("stage1_robot1.zip")) and time.monotonic() < deadline:
+        time.sleep(0.2)  # wait until robot 1's training has finished and robot 2's is running
+    process.send_signal(signal_number)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["interrupted"] is True and result["success"] is False
+    assert (run_dir / "models" / "stage1_robot1.zip").is_file()
+    assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))

@@ -7,14 +7,18 @@
 
 Writes ``result.json``, ``plan.png``, TensorBoard event files and the saved models into the run
 directory under ``runs/``. Exit status 0 when the plan was executed and validated, 1 when planning
-failed (``result.json`` still says why), 2 for bad input (one line on stderr, no traceback).
+failed (``result.json`` still says why), 2 for bad input (one line on stderr, no traceback), 130
+when interrupted by Ctrl-C or SIGTERM (``result.json`` then has ``"interrupted": true`` and the
+finished stages).
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 import traceback
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import hydra
@@ -26,14 +30,15 @@ from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.config import CONF_DIR
-from dcte_sb3.pipeline.base import PlanningInputError
+from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
+from dcte_sb3.pipeline.plan import StageReport
 from dcte_sb3.pipeline.problem import RunContext
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.world import ScenarioError
 
-EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 _exit_codes: list[int] = []
 
 OmegaConf.register_new_resolver("dcte.stem", lambda path: Path(str(path)).stem, replace=True)
@@ -74,10 +79,23 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         agent=cfg.agent, seed=int(cfg.seed), n_jobs=int(cfg.n_jobs), run_dir=run_dir, progress_bar=cfg.progress_bar
     )
     print(f"dcte-run: {pipeline.name} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
+    finished: list[StageReport] = []
     try:
-        result = pipeline.run(scenario, context, executor)
+        result = pipeline.run(scenario, context, executor, stages=finished)
     except PlanningInputError as error:
         raise BadInput(str(error)) from None
+    except (KeyboardInterrupt, BrokenProcessPool):
+        # Ctrl-C or SIGTERM: the finished stages' TensorBoard files and models are already on
+        # disk; record what was done and say the run was interrupted.
+        result = PipelineResult(False, None, finished, failure="interrupted")
+        write_result(
+            run_dir,
+            result_record(
+                scenario, pipeline.name, int(cfg.seed), result, time.perf_counter() - started, interrupted=True
+            ),
+        )
+        print(f"dcte-run: interrupted; finished stages recorded in {run_dir / 'result.json'}", file=sys.stderr)
+        raise KeyboardInterrupt from None  # and stop a sweep as well
     wall_time = time.perf_counter() - started
     record = result_record(
         scenario,
@@ -86,6 +104,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         result,
         wall_time,
         optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
+        interrupted=False,
         agent=OmegaConf.to_container(cfg.agent),
     )
     write_result(run_dir, record)
@@ -103,9 +122,14 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     return EXIT_SUCCESS if result.success else EXIT_FAILED
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base=None)
 def _app(cfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         _exit_codes.append(run(cfg, run_dir))
     except BadInput as error:
@@ -121,6 +145,8 @@ def _app(cfg: DictConfig) -> None:
 def main() -> None:
     try:
         _app()
+    except KeyboardInterrupt:
+        sys.exit(EXIT_INTERRUPTED)
     except SystemExit as stop:
         # Hydra exits with 1 after printing a config error (unknown group option, bad
         # override) before any job ran: that is bad input.

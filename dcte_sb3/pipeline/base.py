@@ -64,10 +64,16 @@ class Pipeline(ABC):
         ``keep``), appending a report per stage to ``stages``; or ``None`` and why."""
 
     def run(
-        self, scenario: Scenario, context: RunContext, executor: Callable[..., Execution] | None = None
+        self,
+        scenario: Scenario,
+        context: RunContext,
+        executor: Callable[..., Execution] | None = None,
+        stages: list[StageReport] | None = None,
     ) -> PipelineResult:
+        """Plan, execute and validate. Stage reports are appended to ``stages`` as they finish,
+        so a caller interrupted half-way still has the finished ones."""
         executor = executor or GridExecutor()
-        stages: list[StageReport] = []
+        stages = [] if stages is None else stages
         areas: list[CollisionArea] = []
         problem = PlanningProblem.from_scenario(scenario)
         plan, failure = self.plan(problem, range(problem.n_robots), None, context, stages, areas, "stage1")

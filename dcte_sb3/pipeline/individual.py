@@ -107,10 +107,18 @@ def learn_individual_paths(
     per_robot = {}
     if context.n_jobs > 1 and len(jobs) > 1:
         # fork keeps start-up cheap (no re-import of torch); workers set one torch thread each.
-        with ProcessPoolExecutor(
+        pool = ProcessPoolExecutor(
             max_workers=min(context.n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork")
-        ) as pool:
+        )
+        try:
             results = list(pool.map(_learn_one, jobs))
+        except BaseException:
+            # Interrupted (or a worker died): stop the other trainings now rather than after them.
+            for child in multiprocessing.active_children():
+                child.terminate()
+            raise
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
     else:
         results = [_learn_one(job) for job in jobs]
     for robot, path, steps, seconds in results:
