@@ -123,3 +123,55 @@ def test_an_interrupted_run_records_what_it_finished(tmp_path, signal_number):
     assert result["interrupted"] is True and result["success"] is False
     assert (run_dir / "models" / "stage1_robot1.zip").is_file()
     assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))
+
+
+BAD_SCENARIOS = {
+    "malformed.yaml": ("map: [unclosed\n", "malformed YAML"),
+    "ragged.yaml": ("map: |\n  ...\n  ..\nrobots:\n  - {start: [0, 0], goal: [0, 2]}\n", "row 1 has 2 cells"),
+    "unknown.yaml": ("map: |\n  .x.\nrobots:\n  - {start: [0, 0], goal: [0, 2]}\n", "unknown map character 'x'"),
+    "outside.yaml": (
+        "map: |\n  ...\nrobots:\n  - {start: [0, 5], goal: [0, 2]}\n",
+        "robot 1 start [0, 5] is out of bounds",
+    ),
+    "on_obstacle.yaml": (
+        "map: |\n  .@.\nrobots:\n  - {start: [0, 0], goal: [0, 1]}\n",
+        "robot 1 goal [0, 1] is on an obstacle",
+    ),
+    "shared.yaml": (
+        "map: |\n  ....\nrobots:\n  - {start: [0, 0], goal: [0, 3]}\n  - {start: [0, 1], goal: [0, 3]}\n",
+        "robots 1 and 2 share the goal cell [0, 3]",
+    ),
+    "unreachable.yaml": ("map: |\n  .@.\nrobots:\n  - {start: [0, 0], goal: [0, 2]}\n", "unreachable"),
+    "empty.yaml": ("map: |\n  ...\nrobots: []\n", "no robots"),
+}
+
+
+@pytest.mark.parametrize("name", BAD_SCENARIOS)
+def test_bad_scenarios_exit_2_with_one_line_and_no_run_output(tmp_path, name):
+    text, message = BAD_SCENARIOS[name]
+    (tmp_path / name).write_text(text)
+    completed, run_dir = dcte_run(tmp_path, f"scenario.path={tmp_path / name}", timeout=120)
+    assert completed.returncode == 2, completed.stderr
+    assert completed.stderr.strip().count("\n") == 0 and message in completed.stderr
+    assert name in completed.stderr and "Traceback" not in completed.stderr
+    assert not (run_dir / "result.json").exists()
+
+
+def test_joint_dqn_over_too_many_robots_is_bad_input(tmp_path):
+    completed, _ = dcte_run(tmp_path, "pipeline=joint_dqn", "scenario=warehouse", timeout=120)
+    assert completed.returncode == 2
+    assert "use pipeline=dcte" in completed.stderr and "Traceback" not in completed.stderr
+
+
+def test_an_earlier_run_is_never_overwritten(tmp_path):
+    completed, run_dir = dcte_run(tmp_path, "pipeline=cbs", "plot=false", timeout=120)
+    assert completed.returncode == 0
+    before = (run_dir / "result.json").read_text()
+    again, _ = dcte_run(tmp_path, "pipeline=cbs", "plot=false", timeout=120)
+    assert again.returncode == 2 and "already holds" in again.stderr
+    assert (run_dir / "result.json").read_text() == before
+
+
+def test_unknown_config_option_is_bad_input(tmp_path):
+    completed, _ = dcte_run(tmp_path, "scenario=nope", timeout=120)
+    assert completed.returncode == 2 and "Could not find 'scenario/nope'" in completed.stderr

@@ -68,6 +68,8 @@ def reference_optimum(scenario, time_limit_s: float) -> int | None:
 
 def run(cfg: DictConfig, run_dir: Path) -> int:
     """One job: plan, execute, validate, write the outputs; returns the exit status."""
+    if (run_dir / "result.json").exists():
+        raise BadInput(f"{run_dir} already holds a run's result.json; choose another hydra.run.dir")
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
     started = time.perf_counter()
