@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dcte_sb3.pipeline.astar import backtrack
 from dcte_sb3.pipeline.base import Pipeline
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import Path, Plan, StageReport
@@ -52,12 +53,7 @@ def constrained_astar(
     while frontier:
         _, t, cell = heapq.heappop(frontier)
         if cell == goal and t > last_goal_constraint:
-            path = []
-            state: tuple[Cell, int] | None = (cell, t)
-            while state is not None:
-                path.append(state[0])
-                state = came_from[state]
-            return tuple(reversed(path))
+            return backtrack(came_from, (cell, t))
         if t >= limit:
             continue
         if t > horizon:

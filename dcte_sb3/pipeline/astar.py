@@ -15,6 +15,16 @@ from dcte_sb3.pipeline.plan import Path
 from dcte_sb3.world.grid import MOVES, UNREACHABLE, Cell, distance_map
 
 
+def backtrack(came_from: dict[tuple[Cell, int], tuple[Cell, int] | None], state: tuple[Cell, int]) -> Path:
+    """The path of cells that a space-time search's ``came_from`` links lead back from ``state``."""
+    cells = []
+    step: tuple[Cell, int] | None = state
+    while step is not None:
+        cells.append(step[0])
+        step = came_from[step]
+    return tuple(reversed(cells))
+
+
 def shortest_path(blocked: np.ndarray, start: Cell, goal: Cell) -> Path | None:
     """A shortest 4-connected path, moves tried in action order (up, down, left, right)."""
     distances = distance_map(blocked, goal)
@@ -75,12 +85,7 @@ def space_time_astar(
     while frontier:
         _, elapsed, cell, t = heapq.heappop(frontier)
         if cell == goal and t >= goal_free_from:
-            path = []
-            state: tuple[Cell, int] | None = (cell, t)
-            while state is not None:
-                path.append(state[0])
-                state = came_from[state]
-            return tuple(reversed(path))
+            return backtrack(came_from, (cell, t))
         if elapsed >= max_steps:
             continue
         if t >= horizon:
