@@ -101,12 +101,11 @@ class Pipeline(ABC):
             step = execution.interrupted_at
             offset += step
             upcoming = [event for event in upcoming if event.t > offset]
+            grid = problem.grid.copy()
             for event in execution.applied_events:
-                grid = problem.grid.copy()
                 grid[tuple(zip(*event.cells))] = True
-                problem = PlanningProblem(grid, problem.starts, problem.goals)
             here = tuple(plan.position(robot, step) for robot in range(plan.n_robots))
-            problem = PlanningProblem(problem.grid, here, problem.goals)
+            problem = PlanningProblem(grid, here, problem.goals)
             remaining = Plan(tuple(path[step:] or (path[-1],) for path in plan.paths))
             affected = [r for r in range(remaining.n_robots) if any(problem.grid[c] for c in remaining.paths[r])]
             plan, failure = self.plan(problem, affected, remaining, context, stages, areas, f"event{replans}_stage1")

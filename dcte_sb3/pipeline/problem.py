@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -39,8 +39,6 @@ class RunContext:
     n_jobs: int = 1
     run_dir: FilePath | None = None
     progress_bar: bool = False
-    verbose: int = 0
-    tags: dict = field(default_factory=dict)
 
     @property
     def tensorboard_dir(self) -> str | None:

@@ -40,9 +40,6 @@ class SumTree:
         view.flags.writeable = False
         return view
 
-    def get(self, indices: np.ndarray) -> np.ndarray:
-        return self._leaves[self._check_indices(indices)]
-
     def update(self, indices: np.ndarray, priorities: np.ndarray) -> None:
         """Set ``priorities`` at leaf ``indices``; for repeated indices the last value wins."""
         indices = self._check_indices(indices)
