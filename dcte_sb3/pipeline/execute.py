@@ -81,7 +81,7 @@ class GridExecutor:
                 if grid[cell]:
                     collisions.append(f"robot {robot + 1} entered obstacle {list(cell)} at step {t + 1}")
         end = steps if interrupted_at is None else interrupted_at
-        executed = Plan(tuple(_prefix(path, end) for path in plan.paths))
+        executed = Plan(tuple(executed_prefix(path, end) for path in plan.paths))
         for conflict in detect_conflicts(executed):
             i, j = (robot + 1 for robot in conflict.robots)
             collisions.append(f"robots {i} and {j}: {conflict.kind} collision at step {time_offset + conflict.t}")
@@ -101,7 +101,7 @@ class GridExecutor:
         return Execution(executed, reached, tuple(collisions), tuple(applied), interrupted_at, report)
 
 
-def _prefix(path: Path, end: int) -> Path:
+def executed_prefix(path: Path, end: int) -> Path:
     """The path's cells at steps 0..end (the last cell repeats past the path's end)."""
     cells: list[Cell] = list(path[: end + 1])
     cells += [path[-1]] * (end + 1 - len(cells))

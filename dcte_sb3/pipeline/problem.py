@@ -9,7 +9,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from dcte_sb3.world.grid import Cell
-from dcte_sb3.world.scenario import Scenario
+from dcte_sb3.world.scenario import DEFAULT_CELL_SIZE_M, Scenario
 
 
 @dataclass(frozen=True, eq=False)
@@ -20,10 +20,11 @@ class PlanningProblem:
     grid: np.ndarray
     starts: tuple[Cell, ...]
     goals: tuple[Cell, ...]
+    cell_size_m: float = DEFAULT_CELL_SIZE_M
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> PlanningProblem:
-        return cls(scenario.grid, tuple(scenario.starts), tuple(scenario.goals))
+        return cls(scenario.grid, tuple(scenario.starts), tuple(scenario.goals), scenario.cell_size_m)
 
     @property
     def n_robots(self) -> int:

@@ -30,6 +30,9 @@ def print_summary(
         stages.add_row(stage.name, f"{stage.wall_time_s:.2f}", f"{stage.env_steps:,}", "yes" if stage.success else "no")
     console.print(robots)
     console.print(stages)
+    track = next((s.details["track"] for s in reversed(result.stages) if "track" in s.details), None)
+    if track is not None:
+        print_track(track, console)
     if result.success:
         console.print(
             f"[bold green]validated plan[/]: sum of costs {plan.sum_of_costs}, makespan {plan.makespan}, "
@@ -39,3 +42,29 @@ def print_summary(
         console.print(f"[bold red]planning failed[/]: {result.failure}")
         for fault in result.faults[:10]:
             console.print(f"  {fault}")
+
+
+def print_track(track: dict, console: Console | None = None) -> None:
+    """The pybullet tracker's measurements (a ``track.json`` record): a row per robot, then totals."""
+    console = console or Console()
+    table = Table(title="pybullet LIMO tracking")
+    for column in ("robot", "reached", "time to goal (s)", "max CTE (m)", "RMS CTE (m)"):
+        table.add_column(column, justify="right")
+    for robot in track["robots"]:
+        table.add_row(
+            str(robot["robot"]),
+            "yes" if robot["reached_goal"] else "no",
+            "-" if robot["time_to_goal_s"] is None else f"{robot['time_to_goal_s']:.1f}",
+            f"{robot['max_cross_track_error_m']:.3f}",
+            f"{robot['rms_cross_track_error_m']:.3f}",
+        )
+    console.print(table)
+    distance = track["min_robot_distance_m"]
+    console.print(
+        f"min robot distance {'-' if distance is None else f'{distance:.2f} m'}; contacts: "
+        f"{track['robot_robot_contacts']} robot-robot, {track['robot_obstacle_contacts']} robot-obstacle; "
+        f"{track['sim_time_s']:.1f} s simulated in {track['wall_time_s']:.1f} s "
+        f"({track['real_time_factor']:.0f}x real time)"
+    )
+    for line in (track["failures"] + track["contacts"])[:10]:
+        console.print(f"  {line}")

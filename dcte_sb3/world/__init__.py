@@ -9,6 +9,7 @@ from dcte_sb3.world.scenario import (
     bundled_scenarios,
     load_scenario,
     make_scenario,
+    scenario_from_dict,
 )
 
 __all__ = [
@@ -24,4 +25,5 @@ __all__ = [
     "distance_map",
     "load_scenario",
     "make_scenario",
+    "scenario_from_dict",
 ]

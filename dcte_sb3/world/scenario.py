@@ -248,10 +248,28 @@ def _load_yaml(path: Path, num_robots: int | None) -> Scenario:
         robots = _scen_robots(scen_path, parse_scen(read_text(scen_path), str(scen_path)), count, grid)
 
     events = _parse_yaml_events(data.get("events") or [], source)
+    return make_scenario(grid, robots, name=name, cell_size_m=_cell_size(data, source), events=events, source=source)
+
+
+def scenario_from_dict(data: object, source: str = "<memory>") -> Scenario:
+    """The inverse of :meth:`Scenario.to_dict` (an inline map and robots, as in ``result.json``)."""
+    if not isinstance(data, dict) or not {"map", "robots"} <= set(data):
+        raise ScenarioError(f"{source}: a scenario needs 'map' and 'robots'")
+    return make_scenario(
+        _parse_yaml_map(data["map"], source),
+        _parse_yaml_robots(data["robots"], source),
+        name=str(data.get("name", "scenario")),
+        cell_size_m=_cell_size(data, source),
+        events=_parse_yaml_events(data.get("events") or [], source),
+        source=source,
+    )
+
+
+def _cell_size(data: dict, source: str) -> float:
     cell_size = data.get("cell_size_m", DEFAULT_CELL_SIZE_M)
     if not isinstance(cell_size, (int, float)) or isinstance(cell_size, bool):
         raise ScenarioError(f"{source}: cell_size_m must be a number, got {cell_size!r}")
-    return make_scenario(grid, robots, name=name, cell_size_m=cell_size, events=events, source=source)
+    return float(cell_size)
 
 
 def _load_scen(path: Path, num_robots: int) -> Scenario:
