@@ -172,6 +172,23 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
     assert (run_dir / "result.json").read_text() == before
 
 
-def test_unknown_config_option_is_bad_input(tmp_path):
-    completed, _ = dcte_run(tmp_path, "scenario=nope", timeout=120)
-    assert completed.returncode == 2 and "Could not find 'scenario/nope'" in completed.stderr
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("scenario=nope", "Could not find 'scenario/nope'; Available options in 'scenario': corridor, paper3"),
+        ("nokey=3", "Could not override 'nokey'"),
+        ("seed=[", "no viable alternative at input '['"),
+        ("+scenario.foo=1", "scenario: load_scenario() got an unexpected keyword argument 'foo'"),
+        ("seed=abc", "seed must be an integer, got 'abc'"),
+        ("n_jobs=0", "n_jobs must be an integer >= 1, got 0"),
+        ("plot=maybe", "plot must be true or false"),
+        ("tracker.control_hz=70", "tracker control_hz must divide 240"),
+    ],
+)
+def test_config_errors_are_one_line_and_exit_2(tmp_path, override, message):
+    extra = ("tracker=pybullet",) if override.startswith("tracker.") else ()
+    completed, run_dir = dcte_run(tmp_path, override, *extra, timeout=120)
+    assert completed.returncode == 2, completed.stderr
+    assert completed.stderr.strip().count("\n") == 0, completed.stderr
+    assert completed.stderr.startswith("dcte-run: ") and message in completed.stderr
+    assert not (run_dir / "result.json").exists()

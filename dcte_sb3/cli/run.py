@@ -55,7 +55,8 @@ def _instantiate(config: DictConfig, what: str):
         cause = error.__cause__
         if isinstance(cause, (ScenarioError, ValueError, FileNotFoundError)):
             raise BadInput(str(cause)) from None
-        raise BadInput(f"{what}: {error}") from None
+        detail = str(cause) if cause is not None else str(error)
+        raise BadInput(f"{what}: {' '.join(detail.split())}") from None
 
 
 def reference_optimum(scenario, time_limit_s: float) -> int | None:
@@ -66,8 +67,22 @@ def reference_optimum(scenario, time_limit_s: float) -> int | None:
     return None if search.plan is None else search.plan.sum_of_costs
 
 
+def check_settings(cfg: DictConfig) -> None:
+    """The top-level settings, each with its type, so a typo is bad input rather than a crash."""
+    for key, kind, low in (("seed", int, None), ("n_jobs", int, 1), ("optimum_time_limit_s", (int, float), 0)):
+        value = cfg.get(key)
+        if isinstance(value, bool) or not isinstance(value, kind) or (low is not None and value < low):
+            what = "an integer" if kind is int else "a number"
+            bound = "" if low is None else f" >= {low}"
+            raise BadInput(f"{key} must be {what}{bound}, got {value!r}")
+    for key in ("progress_bar", "plot"):
+        if not isinstance(cfg.get(key), bool):
+            raise BadInput(f"{key} must be true or false, got {cfg.get(key)!r}")
+
+
 def run(cfg: DictConfig, run_dir: Path) -> int:
     """One job: plan, execute, validate, write the outputs; returns the exit status."""
+    check_settings(cfg)
     if (run_dir / "result.json").exists():
         raise BadInput(f"{run_dir} already holds a run's result.json; choose another hydra.run.dir")
     th.set_num_threads(1)
@@ -128,8 +143,70 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+class _StartupStderr:
+    """stderr that holds what is written until the first job starts.
+
+    Hydra prints its own config errors (an unknown group option, a bad override) over several
+    lines and exits before any job runs; :func:`main` turns what was held into one line. Once a
+    job starts, everything held is written out and the rest passes straight through.
+    """
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+        self._held: list[str] | None = []
+
+    def write(self, text: str) -> int:
+        if self._held is None:
+            return self._stream.write(text)
+        self._held.append(text)
+        return len(text)
+
+    def release(self) -> None:
+        if self._held is not None:
+            self._stream.write("".join(self._held))
+            self._held = None
+
+    def take(self) -> str:
+        """What was held, which is then dropped; later writes pass through."""
+        text = "".join(self._held or [])
+        self._held = None
+        return text
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+def one_line(hydra_message: str) -> str:
+    """Hydra's multi-line config error as one line: the message, then any list of options."""
+    parts: list[str] = []
+    listing: list[str] | None = None
+    for raw in hydra_message.splitlines():
+        line = raw.strip()
+        if line.startswith("Config search path"):
+            break
+        if not line or line.startswith(("Set the environment variable HYDRA_FULL_ERROR", "full_key:", "object_type=")):
+            continue
+        if listing is not None and raw.startswith(("\t", "  ")):
+            listing.append(line)
+            continue
+        if listing is not None:
+            parts[-1] += " " + ", ".join(listing)
+            listing = None
+        parts.append(line)
+        if line.endswith(":") and line.lower().startswith("available"):
+            listing = []
+    if listing:
+        parts[-1] += " " + ", ".join(listing)
+    text = ""
+    for part in parts:
+        text += part if not text else (" " if text.endswith((".", ":")) else "; ") + part
+    return text or "invalid configuration"
+
+
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base=None)
 def _app(cfg: DictConfig) -> None:
+    if isinstance(sys.stderr, _StartupStderr):
+        sys.stderr.release()
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -145,6 +222,9 @@ def _app(cfg: DictConfig) -> None:
 
 
 def main() -> None:
+    stderr = sys.stderr
+    startup = _StartupStderr(stderr)
+    sys.stderr = startup
     try:
         _app()
     except KeyboardInterrupt:
@@ -153,8 +233,12 @@ def main() -> None:
         # Hydra exits with 1 after printing a config error (unknown group option, bad
         # override) before any job ran: that is bad input.
         if stop.code not in (0, None) and not _exit_codes:
+            print(f"dcte-run: {one_line(startup.take())}", file=stderr)
             sys.exit(EXIT_BAD_INPUT)
         raise
+    finally:
+        startup.release()
+        sys.stderr = stderr
     sys.exit(max(_exit_codes, default=EXIT_SUCCESS))
 
 
