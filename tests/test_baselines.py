@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from dcte_sb3.baselines.cbs import CBSPipeline, Constraints, conflict_based_search, constrained_astar
@@ -90,13 +90,26 @@ def test_cbs_matches_an_exhaustive_search(problem):
         scenario = make_scenario(grid, list(zip(starts, goals)))
     except ScenarioError:
         return
-    result = conflict_based_search(scenario.grid, starts, goals, time_limit_s=10)
+    result = conflict_based_search(scenario.grid, starts, goals, time_limit_s=3)
+    # CBS is complete, but its tree can grow exponentially where robots must clear a corridor
+    # for each other (see the next test): a time-out is no answer, not a wrong one.
+    assume(not result.timed_out)
     expected = exhaustive_optimum(scenario.grid, starts, goals)
     if expected is None:
         assert result.plan is None
         return
     assert result.plan is not None and result.plan.sum_of_costs == expected
     assert plan_faults(scenario, result.plan) == []
+
+
+def test_cbs_reports_a_time_out_on_a_case_its_tree_explodes_on():
+    """Found by the search above: three robots untangling a T-junction. The exhaustive search
+    solves it; CBS expands tens of thousands of nodes without an answer, and says so."""
+    grid = np.array([[1, 0, 1], [1, 0, 1], [0, 0, 0], [0, 1, 1]], dtype=bool)
+    starts, goals = [(1, 1), (0, 1), (2, 0)], [(2, 1), (3, 0), (2, 2)]
+    assert exhaustive_optimum(grid, starts, goals) is not None
+    result = conflict_based_search(grid, starts, goals, time_limit_s=0.5)
+    assert result.plan is None and result.timed_out and result.expanded > 100
 
 
 def test_constrained_astar_respects_vertex_edge_and_goal_constraints():

@@ -192,3 +192,61 @@ def test_config_errors_are_one_line_and_exit_2(tmp_path, override, message):
     assert completed.stderr.strip().count("\n") == 0, completed.stderr
     assert completed.stderr.startswith("dcte-run: ") and message in completed.stderr
     assert not (run_dir / "result.json").exists()
+
+
+@pytest.mark.slow
+def test_a_resumed_run_reuses_finished_stages_and_matches_an_uninterrupted_one(tmp_path):
+    overrides = ["n_jobs=1", "plot=false"]
+    run_dir = tmp_path / "run"
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", *overrides]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (run_dir / "models" / "stage1_robot1.zip").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130 and f"dcte-run resume={run_dir}" in stderr
+    interrupted = json.loads((run_dir / "result.json").read_text())
+
+    resumed = subprocess.run(
+        [sys.executable, "-m", "dcte_sb3.cli.run", f"resume={run_dir}", "progress_bar=false"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["success"] and result["resumed"] is True
+    assert 1 in result["stages"][0]["resumed_robots"]
+    # the interrupted record is kept beside the new one, and the first config snapshot too
+    assert json.loads((run_dir / "result.interrupted1.json").read_text()) == interrupted
+    assert (run_dir / ".hydra" / "config.yaml").is_file() and (run_dir / ".hydra" / "resume").is_dir()
+
+    reference, reference_dir = dcte_run(tmp_path / "reference", *overrides)
+    assert reference.returncode == 0, reference.stderr
+    expected = json.loads((reference_dir / "result.json").read_text())
+    for key in ("paths", "sum_of_costs", "makespan", "env_steps", "collision_areas"):
+        assert result[key] == expected[key], key
+
+
+def test_resume_refuses_what_it_cannot_continue(tmp_path):
+    finished, run_dir = dcte_run(tmp_path, "pipeline/plan_individually=astar", "pipeline/replan=prioritized")
+    assert finished.returncode == 0, finished.stderr
+    cases = {
+        f"resume={tmp_path / 'nowhere'}": "is not a dcte-run run directory",
+        f"resume={run_dir}": "holds a finished run",
+    }
+    for override, message in cases.items():
+        completed = subprocess.run(
+            [sys.executable, "-m", "dcte_sb3.cli.run", override], capture_output=True, text=True, timeout=120
+        )
+        assert completed.returncode == 2 and message in completed.stderr, completed.stderr
+        assert completed.stderr.strip().count("\n") == 0
+    completed = subprocess.run(
+        [sys.executable, "-m", "dcte_sb3.cli.run", f"resume={run_dir}", "seed=3"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert completed.returncode == 2 and "only progress_bar, plot, n_jobs may change" in completed.stderr
+    assert json.loads((run_dir / "result.json").read_text())["success"]  # untouched

@@ -1,17 +1,20 @@
 """Property tests: every success any pipeline reports passes the validator, and the validator
 catches every kind of injected fault."""
 
+import functools
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from dcte_sb3.baselines.cbs import CBSPipeline
+from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline.dcte import DCTEPipeline
-from dcte_sb3.pipeline.individual import astar_individual_paths
+from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.replan import replan_prioritized
+from dcte_sb3.pipeline.replan import replan_jointly, replan_prioritized
 from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ScenarioError, make_scenario
 
@@ -42,6 +45,26 @@ PIPELINES = {
 @given(scenario=scenarios())
 def test_every_reported_success_passes_the_validator(name, scenario):
     result = PIPELINES[name].run(scenario, RunContext(agent=None))
+    if result.success:
+        assert plan_faults(scenario, result.plan) == []
+    else:
+        assert result.failure
+
+
+def _learned_context():
+    agent = load_group_config("agent", "tuned")
+    # small budgets: the property is about what is reported, not about how well it learns
+    agent.single_robot_timesteps = 3000
+    agent.joint_timesteps = 6000
+    return RunContext(agent=agent, seed=0, n_jobs=1)
+
+
+@pytest.mark.slow
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(scenario=scenarios(max_side=5, max_robots=3))
+def test_every_success_the_learned_dcte_stages_report_passes_the_validator(scenario):
+    pipeline = DCTEPipeline(learn_individual_paths, functools.partial(replan_jointly, max_attempts=1))
+    result = pipeline.run(scenario, _learned_context())
     if result.success:
         assert plan_faults(scenario, result.plan) == []
     else:

@@ -14,6 +14,7 @@ finished stages).
 
 from __future__ import annotations
 
+import json
 import signal
 import sys
 import time
@@ -31,6 +32,7 @@ from omegaconf import DictConfig, OmegaConf
 from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
+from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
 from dcte_sb3.pipeline.problem import RunContext
 from dcte_sb3.reports.plot import plot_plan
@@ -42,6 +44,22 @@ EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 _exit_codes: list[int] = []
 
 OmegaConf.register_new_resolver("dcte.stem", lambda path: Path(str(path)).stem, replace=True)
+
+
+def _run_dir(resume, new: str) -> str:
+    """resume=<run dir> runs in that directory (see conf/config.yaml's hydra.run.dir)."""
+    return str(resume) if resume else new
+
+
+def _hydra_subdir(resume) -> str:
+    """A resumed run keeps the run's first .hydra/ snapshot and writes its own beneath it."""
+    return ".hydra/resume" if resume else ".hydra"
+
+
+OmegaConf.register_new_resolver("dcte.run_dir", _run_dir, replace=True)
+OmegaConf.register_new_resolver("dcte.hydra_subdir", _hydra_subdir, replace=True)
+# Settings a resumed run may change: they do not change what the stages compute.
+RESUME_OVERRIDABLE = ("progress_bar", "plot", "n_jobs")
 
 
 class BadInput(Exception):
@@ -80,10 +98,42 @@ def check_settings(cfg: DictConfig) -> None:
             raise BadInput(f"{key} must be true or false, got {cfg.get(key)!r}")
 
 
+def resume_config(cfg: DictConfig, run_dir: Path, task_overrides: list[str]) -> DictConfig:
+    """The config of the run in ``run_dir``, to continue it; its interrupted result is kept aside."""
+    saved = run_dir / ".hydra" / "config.yaml"
+    if not saved.is_file():
+        raise BadInput(f"resume: {run_dir} is not a dcte-run run directory (no .hydra/config.yaml)")
+    others = [o for o in task_overrides if o.split("=", 1)[0].lstrip("+~") not in ("resume", *RESUME_OVERRIDABLE)]
+    if others:
+        raise BadInput(
+            f"resume uses the run's own config; only {', '.join(RESUME_OVERRIDABLE)} may change, got {' '.join(others)}"
+        )
+    result = run_dir / "result.json"
+    if result.exists():
+        try:
+            interrupted = json.loads(result.read_text()).get("interrupted") is True
+        except (OSError, ValueError, AttributeError):
+            interrupted = False
+        if not interrupted:
+            raise BadInput(f"resume: {run_dir} holds a finished run (its result.json was not interrupted)")
+        number = 1
+        while (run_dir / f"result.interrupted{number}.json").exists():
+            number += 1
+        result.rename(run_dir / f"result.interrupted{number}.json")
+    resumed = OmegaConf.load(saved)
+    for key in RESUME_OVERRIDABLE:
+        resumed[key] = cfg[key]
+    resumed.resume = str(run_dir)
+    return resumed
+
+
 def run(cfg: DictConfig, run_dir: Path) -> int:
     """One job: plan, execute, validate, write the outputs; returns the exit status."""
     check_settings(cfg)
-    if (run_dir / "result.json").exists():
+    if cfg.resume:
+        run_dir = Path(str(cfg.resume))
+        cfg = resume_config(cfg, run_dir, list(HydraConfig.get().overrides.task))
+    elif (run_dir / "result.json").exists():
         raise BadInput(f"{run_dir} already holds a run's result.json; choose another hydra.run.dir")
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
@@ -93,7 +143,12 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     executor = _instantiate(cfg.tracker, "tracker")
     (run_dir / "models").mkdir(parents=True, exist_ok=True)
     context = RunContext(
-        agent=cfg.agent, seed=int(cfg.seed), n_jobs=int(cfg.n_jobs), run_dir=run_dir, progress_bar=cfg.progress_bar
+        agent=cfg.agent,
+        seed=int(cfg.seed),
+        n_jobs=int(cfg.n_jobs),
+        run_dir=run_dir,
+        progress_bar=cfg.progress_bar,
+        cache=StageCache(run_dir / CACHE_DIR),
     )
     print(f"dcte-run: {pipeline.name} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
     finished: list[StageReport] = []
@@ -111,7 +166,11 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
                 scenario, pipeline.name, int(cfg.seed), result, time.perf_counter() - started, interrupted=True
             ),
         )
-        print(f"dcte-run: interrupted; finished stages recorded in {run_dir / 'result.json'}", file=sys.stderr)
+        print(
+            f"dcte-run: interrupted; finished stages recorded in {run_dir / 'result.json'}; "
+            f"continue with: dcte-run resume={run_dir}",
+            file=sys.stderr,
+        )
         raise KeyboardInterrupt from None  # and stop a sweep as well
     wall_time = time.perf_counter() - started
     record = result_record(
@@ -122,6 +181,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         wall_time,
         optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
         interrupted=False,
+        resumed=bool(cfg.resume),
         agent=OmegaConf.to_container(cfg.agent),
     )
     write_result(run_dir, record)

@@ -15,10 +15,23 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from omegaconf import OmegaConf
+
 from dcte_sb3.pipeline.base import Pipeline
+from dcte_sb3.pipeline.cache import (
+    cached,
+    decode_area,
+    decode_path,
+    decode_report,
+    describe_callable,
+    encode_area,
+    encode_path,
+    encode_report,
+    input_digest,
+)
 from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
 from dcte_sb3.pipeline.individual import IndividualPaths
-from dcte_sb3.pipeline.plan import CollisionArea, Plan, StageReport
+from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import Replan
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
@@ -78,9 +91,7 @@ class DCTEPipeline(Pipeline):
             if not conflicts:
                 return plan, None
             for cluster in clusters:
-                replan = self.replan(
-                    problem, plan, cluster, conflicts, context, round_name=f"{prefix}stage3_round{round_number}"
-                )
+                replan = self._replan(problem, plan, cluster, conflicts, context, f"{prefix}stage3_round{round_number}")
                 stages.append(replan.report)
                 areas.append(replan.area)
                 if replan.segments is None:
@@ -101,3 +112,36 @@ class DCTEPipeline(Pipeline):
         if detect_conflicts(plan):
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
         return plan, None
+
+    def _replan(
+        self,
+        problem: PlanningProblem,
+        plan: Plan,
+        cluster: Sequence[int],
+        conflicts: Sequence[Conflict],
+        context: RunContext,
+        round_name: str,
+    ) -> Replan:
+        """Stage 3 for one cluster, read from the run's cache when a resumed run has done it."""
+
+        def compute() -> Replan:
+            return self.replan(problem, plan, cluster, conflicts, context, round_name=round_name)
+
+        if context.cache is None:
+            return compute()
+        agent = OmegaConf.to_container(context.agent) if context.agent is not None else None
+        settings = (describe_callable(self.replan), agent, context.seed)
+        digest = input_digest(problem.grid, plan.paths, tuple(cluster), *settings)
+        key = f"{round_name}_robots{'-'.join(str(robot + 1) for robot in cluster)}_{digest}"
+        replan, _ = cached(context.cache, key, compute, _encode_replan, _decode_replan)
+        return replan
+
+
+def _encode_replan(replan: Replan) -> dict:
+    segments = None if replan.segments is None else [encode_path(segment) for segment in replan.segments]
+    return {"area": encode_area(replan.area), "segments": segments, "report": encode_report(replan.report)}
+
+
+def _decode_replan(entry: dict) -> Replan:
+    segments = None if entry["segments"] is None else tuple(decode_path(s) for s in entry["segments"])
+    return Replan(decode_area(entry["area"]), segments, decode_report(entry["report"]))

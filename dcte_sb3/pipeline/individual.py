@@ -10,15 +10,16 @@ from __future__ import annotations
 import multiprocessing
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
 import torch as th
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.envs import SingleRobotGridEnv
 from dcte_sb3.pipeline.astar import shortest_path
+from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.rl.agent import env_options, model_factory
@@ -77,6 +78,11 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     return job.robot, path, result.env_steps, result.wall_time_s
 
 
+def _cache_key(job: _RobotJob, round_name: str) -> str:
+    digest = input_digest(job.grid, job.start, job.goal, job.seed, OmegaConf.to_container(job.agent))
+    return f"{round_name}_robot{job.robot + 1}_{digest}"
+
+
 def learn_individual_paths(
     problem: PlanningProblem, robots: Sequence[int], context: RunContext, round_name: str = "stage1"
 ) -> IndividualPaths:
@@ -103,15 +109,33 @@ def learn_individual_paths(
                 progress_bar=context.progress_bar and context.n_jobs == 1,
             )
         )
-    env_steps = 0
-    per_robot = {}
+    results = []
+    resumed = []
+    cache = context.cache
+    if cache is not None:
+        keys = {job.robot: _cache_key(job, round_name) for job in jobs}
+        for job in list(jobs):
+            entry = cache.load(keys[job.robot])
+            if entry is not None:
+                results.append((job.robot, decode_path(entry["path"]), entry["env_steps"], entry["wall_time_s"]))
+                resumed.append(job.robot + 1)
+                jobs.remove(job)
+
+    def finished(result: tuple[int, Path | None, int, float]) -> None:
+        results.append(result)
+        if cache is not None:
+            robot, path, steps, seconds = result
+            cache.store(keys[robot], {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds})
+
     if context.n_jobs > 1 and len(jobs) > 1:
         # fork keeps start-up cheap (no re-import of torch); workers set one torch thread each.
         pool = ProcessPoolExecutor(
             max_workers=min(context.n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork")
         )
         try:
-            results = list(pool.map(_learn_one, jobs))
+            # Each robot is recorded as it finishes, so an interruption keeps the finished ones.
+            for future in as_completed([pool.submit(_learn_one, job) for job in jobs]):
+                finished(future.result())
         except BaseException:
             # Interrupted (or a worker died): stop the other trainings now rather than after them.
             for child in multiprocessing.active_children():
@@ -120,13 +144,19 @@ def learn_individual_paths(
         finally:
             pool.shutdown(wait=False, cancel_futures=True)
     else:
-        results = [_learn_one(job) for job in jobs]
-    for robot, path, steps, seconds in results:
+        for job in jobs:
+            finished(_learn_one(job))
+    env_steps = 0
+    per_robot = {}
+    for robot, path, steps, seconds in sorted(results, key=lambda result: result[0]):
         env_steps += steps
         per_robot[str(robot + 1)] = {"env_steps": steps, "wall_time_s": round(seconds, 3)}
         if path is not None:
             paths[robot] = path
-    return _stage_output(robots, paths, start, env_steps, {"planner": "per_dqn", "robots": per_robot})
+    details = {"planner": "per_dqn", "robots": per_robot}
+    if resumed:
+        details["resumed_robots"] = sorted(resumed)
+    return _stage_output(robots, paths, start, env_steps, details)
 
 
 def astar_individual_paths(

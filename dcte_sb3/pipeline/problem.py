@@ -8,6 +8,7 @@ from pathlib import Path as FilePath
 import numpy as np
 from omegaconf import DictConfig
 
+from dcte_sb3.pipeline.cache import StageCache
 from dcte_sb3.world.grid import Cell
 from dcte_sb3.world.scenario import DEFAULT_CELL_SIZE_M, Scenario
 
@@ -33,13 +34,15 @@ class PlanningProblem:
 
 @dataclass(frozen=True)
 class RunContext:
-    """What a run hands every stage: the agent config, seed, parallelism and where to write."""
+    """What a run hands every stage: the agent config, seed, parallelism, where to write, and
+    the cache of finished stage outputs (``None``: compute everything)."""
 
     agent: DictConfig
     seed: int = 0
     n_jobs: int = 1
     run_dir: FilePath | None = None
     progress_bar: bool = False
+    cache: StageCache | None = None
 
     @property
     def tensorboard_dir(self) -> str | None:
