@@ -2,8 +2,10 @@
 
 import json
 import math
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -267,3 +269,22 @@ def test_scenario_round_trips_through_its_dict(paper3):
     loaded = scenario_from_dict(paper3.to_dict())
     assert loaded.map_rows() == paper3.map_rows() and loaded.robots == paper3.robots
     assert loaded.cell_size_m == paper3.cell_size_m and loaded.events == paper3.events
+
+
+def test_the_same_plan_tracks_the_same_way_twice():
+    problem = problem_of(["....", ".@..", "...."], [((0, 0), (2, 3)), ((2, 0), (1, 2))])
+    plan = Plan.from_lists([[[0, 0], [0, 1], [0, 2], [0, 3], [1, 3], [2, 3]], [[2, 0], [2, 1], [2, 2], [1, 2]]])
+    first, second = (track_plan(problem, plan)[1].to_dict() for _ in range(2))
+    for record in (first, second):
+        record.pop("wall_time_s"), record.pop("real_time_factor")
+    assert first == second and first["success"]
+
+
+def test_dcte_track_interrupted_writes_nothing(result_file):
+    command = [sys.executable, "-m", "dcte_sb3.cli.track", str(result_file), "--speed", "0.02"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4)  # imports done, tracking at the paper's 0.02 m/s takes minutes
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and "interrupted" in stderr and "Traceback" not in stderr
+    assert not (result_file.parent / "track.json").exists()

@@ -40,6 +40,8 @@ SIM_TIME_STEP_S = 1 / 240
 OBSTACLE_HEIGHT_M = 0.5
 LIDAR_HEIGHT_M = 0.15
 LIDAR_OFFSET_M = BODY_RADIUS_M + 0.02
+# how far a robot can move in one control tick, at most (positions are read before the tick)
+POSITION_SLACK_M = 0.05
 SETTLE_S = 0.25
 GIF_SIZE_PX, GIF_FOV_DEG = 320, 40
 GIF_COLOURS = [(214, 39, 40), (31, 119, 180), (44, 160, 44), (255, 127, 14), (148, 103, 189), (140, 86, 75)]
@@ -376,8 +378,10 @@ class _Simulation:
         contacts_before = len(self.contacts)
         elapsed = 0.0
         while True:
+            positions = []
             for r, robot in enumerate(self.robots):
                 x, y, yaw = robot.pose()
+                positions.append((x, y))
                 self._cross_track(r, x, y, starts[r], ends[r])
                 if not done[r] and math.dist((x, y), ends[r]) <= settings.position_tolerance_m:
                     done[r] = True
@@ -397,7 +401,7 @@ class _Simulation:
                 self._p.stepSimulation()
             elapsed += tick_s
             self.sim_time_s += tick_s
-            self._measure()
+            self._measure(positions)
         for r, target in enumerate(targets):
             if target == self.goals[r]:
                 if moving[r] or self._goal_time[r] is None:
@@ -417,7 +421,7 @@ class _Simulation:
         self._cte_sq[robot] += error * error
         self._cte_samples[robot] += 1
 
-    def _measure(self) -> None:
+    def _measure(self, positions: list[tuple[float, float]]) -> None:
         """Contacts (counted once per touch), the closest robot-robot distance, GIF frames."""
         touching = set()
         for point in self._p.getContactPoints():
@@ -439,8 +443,13 @@ class _Simulation:
                     f"at {self.sim_time_s:.2f} s (step {self.t + 1})"
                 )
         self._touching = touching
+        # Two bodies are at least their centre distance minus both footprint radii apart, so a
+        # pair that cannot beat the closest approach so far is not asked for its closest points.
+        reach = 2 * self.cell if self._min_distance is None else self._min_distance
         for i in range(len(self.robots)):
             for j in range(i + 1, len(self.robots)):
+                if math.dist(positions[i], positions[j]) - 2 * BODY_RADIUS_M - POSITION_SLACK_M > reach:
+                    continue
                 points = self._p.getClosestPoints(self.robots[i].body, self.robots[j].body, 2 * self.cell)
                 if points:
                     distance = max(0.0, min(point[8] for point in points))
