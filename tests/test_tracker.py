@@ -178,11 +178,18 @@ def test_tracking_continues_the_same_simulation_after_an_interruption():
 # --- through the commands ----------------------------------------------------------------------
 
 
-def test_dcte_run_with_the_pybullet_tracker_replans_around_a_new_obstacle(tmp_path):
+@pytest.mark.parametrize(
+    "stages",
+    [
+        pytest.param(["pipeline/plan_individually=astar", "pipeline/replan=prioritized"], id="classical"),
+        pytest.param(["n_jobs=2"], id="learned", marks=pytest.mark.slow),
+    ],
+)
+def test_dcte_run_with_the_pybullet_tracker_replans_around_a_new_obstacle(tmp_path, stages):
     run_dir = tmp_path / "run"
     command = [
         sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "scenario=paper3_blocked",
-        "tracker=pybullet", "pipeline/plan_individually=astar", "pipeline/replan=prioritized", "plot=false",
+        "tracker=pybullet", "plot=false", "progress_bar=false", *stages,
     ]  # fmt: skip
     completed = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert completed.returncode == 0, completed.stderr
