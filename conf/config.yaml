@@ -24,6 +24,10 @@ hydra:
     dir: ${dcte.run_dir:${resume},runs/${dcte.stem:${scenario.path}}/${pipeline.name}/${now:%Y-%m-%d_%H-%M-%S-%f}_seed${seed}}
   # a resumed run keeps the original .hydra/ snapshot and writes its own under .hydra/resume/
   output_subdir: ${dcte.hydra_subdir:${resume}}
+  callbacks:
+    # a sweep exits with its worst job's status, also when jobs ran in other processes
+    sweep_exit_status:
+      _target_: dcte_sb3.cli.status.SweepExitStatus
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}

@@ -250,3 +250,22 @@ def test_resume_refuses_what_it_cannot_continue(tmp_path):
     )
     assert completed.returncode == 2 and "only progress_bar, plot, n_jobs may change" in completed.stderr
     assert json.loads((run_dir / "result.json").read_text())["success"]  # untouched
+
+
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_a_sweep_exits_with_its_worst_jobs_status(tmp_path, launcher):
+    """Also with joblib, whose jobs run in worker processes the parent cannot read codes from."""
+    (tmp_path / "case.yaml").write_text("map: |\n  ....\nrobots:\n  - {start: [0, 0], goal: [0, 3]}\n")
+
+    def sweep(name, *overrides):
+        command = [
+            sys.executable, "-m", "dcte_sb3.cli.run", "-m", f"hydra/launcher={launcher}",
+            f"hydra.sweep.dir={tmp_path / name}", "pipeline=cbs", "plot=false", "progress_bar=false", *overrides,
+        ]  # fmt: skip
+        return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+    good = sweep("good", f"scenario.path={tmp_path / 'case.yaml'}", "seed=0,1")
+    assert good.returncode == 0, good.stderr
+    assert sorted((tmp_path / "good").rglob("exit_status"))[0].read_text() == "0\n"
+    mixed = sweep("mixed", f"scenario.path={tmp_path / 'case.yaml'},{tmp_path / 'absent.yaml'}")
+    assert mixed.returncode == 2, mixed.stderr

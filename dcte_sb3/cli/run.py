@@ -26,10 +26,19 @@ import hydra
 import torch as th
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
+from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.baselines.cbs import conflict_based_search
+from dcte_sb3.cli.status import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_STATUS_FILE,
+    EXIT_SUCCESS,
+    exit_codes,
+)
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
@@ -39,9 +48,6 @@ from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.world import ScenarioError
-
-EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-_exit_codes: list[int] = []
 
 OmegaConf.register_new_resolver("dcte.stem", lambda path: Path(str(path)).stem, replace=True)
 
@@ -267,18 +273,24 @@ def one_line(hydra_message: str) -> str:
 def _app(cfg: DictConfig) -> None:
     if isinstance(sys.stderr, _StartupStderr):
         sys.stderr.release()
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_config = HydraConfig.get()
+    run_dir = Path(hydra_config.runtime.output_dir)
     signal.signal(signal.SIGTERM, _interrupt)
     try:
-        _exit_codes.append(run(cfg, run_dir))
+        code = run(cfg, run_dir)
     except BadInput as error:
         print(f"dcte-run: {error}", file=sys.stderr)
-        _exit_codes.append(EXIT_BAD_INPUT)
+        code = EXIT_BAD_INPUT
     except Exception as error:  # noqa: BLE001 - one broken job must not end a whole sweep
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "error.txt").write_text(traceback.format_exc())
         print(f"dcte-run: internal error: {error!r} (traceback in {run_dir / 'error.txt'})", file=sys.stderr)
-        _exit_codes.append(EXIT_FAILED)
+        code = EXIT_FAILED
+    exit_codes.append(code)
+    if hydra_config.mode == RunMode.MULTIRUN:
+        # Launchers that run jobs in other processes (joblib, submitit) hand the parent no exit
+        # status: each job leaves its own for SweepExitStatus.
+        Path(hydra_config.runtime.output_dir, EXIT_STATUS_FILE).write_text(f"{code}\n")
 
 
 def main() -> None:
@@ -292,14 +304,14 @@ def main() -> None:
     except SystemExit as stop:
         # Hydra exits with 1 after printing a config error (unknown group option, bad
         # override) before any job ran: that is bad input.
-        if stop.code not in (0, None) and not _exit_codes:
+        if stop.code not in (0, None) and not exit_codes:
             print(f"dcte-run: {one_line(startup.take())}", file=stderr)
             sys.exit(EXIT_BAD_INPUT)
         raise
     finally:
         startup.release()
         sys.stderr = stderr
-    sys.exit(max(_exit_codes, default=EXIT_SUCCESS))
+    sys.exit(max(exit_codes, default=EXIT_SUCCESS))
 
 
 if __name__ == "__main__":

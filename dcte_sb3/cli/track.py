@@ -17,6 +17,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from dcte_sb3.cli.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SUCCESS
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem
 from dcte_sb3.pipeline.validate import plan_faults
@@ -24,8 +25,6 @@ from dcte_sb3.reports.summary import print_track
 from dcte_sb3.tracker.controller import WaypointController
 from dcte_sb3.tracker.tracker import TRACK_FILE, PybulletTracker, track_plan, write_track
 from dcte_sb3.world import ObstacleEvent, Scenario, ScenarioError, scenario_from_dict
-
-EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 class TrackInputError(Exception):
