@@ -269,3 +269,16 @@ def test_a_sweep_exits_with_its_worst_jobs_status(tmp_path, launcher):
     assert sorted((tmp_path / "good").rglob("exit_status"))[0].read_text() == "0\n"
     mixed = sweep("mixed", f"scenario.path={tmp_path / 'case.yaml'},{tmp_path / 'absent.yaml'}")
     assert mixed.returncode == 2, mixed.stderr
+
+
+def test_one_line_keeps_the_message_and_the_options_and_drops_the_search_path():
+    from dcte_sb3.cli.config_errors import one_line
+
+    hydra_text = (
+        "In 'config': Could not find 'scenario/nope'\n\nAvailable options in 'scenario':\n\tcorridor\n\tpaper3\n"
+        "Config search path:\n\tprovider=hydra, path=pkg://hydra.conf\n\n"
+        "Set the environment variable HYDRA_FULL_ERROR=1 for a complete stack trace.\n"
+    )
+    assert one_line(hydra_text) == (
+        "In 'config': Could not find 'scenario/nope'; Available options in 'scenario': corridor, paper3"
+    )

@@ -31,6 +31,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.baselines.cbs import conflict_based_search
+from dcte_sb3.cli.config_errors import StartupStderr, one_line
 from dcte_sb3.cli.status import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -209,69 +210,9 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-class _StartupStderr:
-    """stderr that holds what is written until the first job starts.
-
-    Hydra prints its own config errors (an unknown group option, a bad override) over several
-    lines and exits before any job runs; :func:`main` turns what was held into one line. Once a
-    job starts, everything held is written out and the rest passes straight through.
-    """
-
-    def __init__(self, stream) -> None:
-        self._stream = stream
-        self._held: list[str] | None = []
-
-    def write(self, text: str) -> int:
-        if self._held is None:
-            return self._stream.write(text)
-        self._held.append(text)
-        return len(text)
-
-    def release(self) -> None:
-        if self._held is not None:
-            self._stream.write("".join(self._held))
-            self._held = None
-
-    def take(self) -> str:
-        """What was held, which is then dropped; later writes pass through."""
-        text = "".join(self._held or [])
-        self._held = None
-        return text
-
-    def __getattr__(self, name: str):
-        return getattr(self._stream, name)
-
-
-def one_line(hydra_message: str) -> str:
-    """Hydra's multi-line config error as one line: the message, then any list of options."""
-    parts: list[str] = []
-    listing: list[str] | None = None
-    for raw in hydra_message.splitlines():
-        line = raw.strip()
-        if line.startswith("Config search path"):
-            break
-        if not line or line.startswith(("Set the environment variable HYDRA_FULL_ERROR", "full_key:", "object_type=")):
-            continue
-        if listing is not None and raw.startswith(("\t", "  ")):
-            listing.append(line)
-            continue
-        if listing is not None:
-            parts[-1] += " " + ", ".join(listing)
-            listing = None
-        parts.append(line)
-        if line.endswith(":") and line.lower().startswith("available"):
-            listing = []
-    if listing:
-        parts[-1] += " " + ", ".join(listing)
-    text = ""
-    for part in parts:
-        text += part if not text else (" " if text.endswith((".", ":")) else "; ") + part
-    return text or "invalid configuration"
-
-
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base=None)
 def _app(cfg: DictConfig) -> None:
-    if isinstance(sys.stderr, _StartupStderr):
+    if isinstance(sys.stderr, StartupStderr):
         sys.stderr.release()
     hydra_config = HydraConfig.get()
     run_dir = Path(hydra_config.runtime.output_dir)
@@ -295,7 +236,7 @@ def _app(cfg: DictConfig) -> None:
 
 def main() -> None:
     stderr = sys.stderr
-    startup = _StartupStderr(stderr)
+    startup = StartupStderr(stderr)
     sys.stderr = startup
     try:
         _app()
