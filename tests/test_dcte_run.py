@@ -282,3 +282,35 @@ def test_one_line_keeps_the_message_and_the_options_and_drops_the_search_path():
     assert one_line(hydra_text) == (
         "In 'config': Could not find 'scenario/nope'; Available options in 'scenario': corridor, paper3"
     )
+
+
+MAP_1X4 = "type octile\nheight 1\nwidth 4\nmap\n....\n"
+SCEN_1X4 = "version 1\n0\tm.map\t4\t1\t0\t0\t3\t0\t3\n"
+BAD_FILES = {
+    "wrong_header": (
+        {"m.map": "type octile\nwidth 4\nheight 1\nmap\n....\n", "m.scen": SCEN_1X4},
+        "m.scen",
+        "the MovingAI header must be 'type', 'height', 'width', 'map' in that order",
+    ),
+    "scen_misfit": (
+        {"m.map": MAP_1X4, "m.scen": "version 1\n0\tm.map\t8\t8\t0\t0\t3\t0\t3\n"},
+        "m.scen",
+        "agent map size 8x8 does not fit the 1x4 map",
+    ),
+    "not_utf8": ({"bad.yaml": b"map: \xff\xfe\n"}, "bad.yaml", "cannot be read"),
+    "a_directory": ({}, "folder.yaml", "cannot be read"),
+}
+
+
+@pytest.mark.parametrize("name", BAD_FILES)
+def test_bad_movingai_and_unreadable_files_exit_2_with_one_line(tmp_path, name):
+    files, target, message = BAD_FILES[name]
+    for file_name, content in files.items():
+        path = tmp_path / file_name
+        path.write_bytes(content) if isinstance(content, bytes) else path.write_text(content)
+    if name == "a_directory":
+        (tmp_path / target).mkdir()
+    completed, run_dir = dcte_run(tmp_path, f"scenario.path={tmp_path / target}", "scenario.num_robots=1", timeout=120)
+    assert completed.returncode == 2, completed.stderr
+    assert completed.stderr.strip().count("\n") == 0 and message in completed.stderr, completed.stderr
+    assert not (run_dir / "result.json").exists()
