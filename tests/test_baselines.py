@@ -151,9 +151,10 @@ def test_joint_dqn_solves_a_small_crossing():
 
 
 # --- dcte-report -----------------------------------------------------------------------------
-def fake_result(directory, pipeline, seed, success, cost, seconds, steps, optimum=28, robots=3):
+def fake_result(directory, pipeline, seed, success, cost, seconds, steps, optimum=28, robots=3, stages=()):
     directory.mkdir(parents=True)
     record = {
+        "stages": list(stages),
         "scenario": {"name": "paper3", "robots": [{}] * robots},
         "pipeline": pipeline,
         "seed": seed,
@@ -176,10 +177,25 @@ def test_report_tables_ratios_and_files(tmp_path):
     assert rows["dcte"]["wall_time_median_s"] == 3.0 and rows["dcte"]["sum_of_costs_median"] == 29
     assert rows["dcte"]["cost_ratio_to_optimum_median"] == pytest.approx((1 + 30 / 28) / 2)
     assert rows["dcte"]["joint_dqn_over_dcte_wall_time"] == pytest.approx(20.0 / 3.0)  # failures count at their time
-    assert "| dcte | 3 | 2 | 100% |" in markdown(list(rows.values()))
+    assert "| dcte | grid | 3 | 2 | 100% |" in markdown(list(rows.values()))
     assert report_main([str(tmp_path)]) == 0
-    assert (tmp_path / "report.csv").read_text().startswith("scenario,pipeline,robots")
+    assert (tmp_path / "report.csv").read_text().startswith("scenario,pipeline,executor,robots")
     assert (tmp_path / "report.png").stat().st_size > 0
+
+
+def test_report_keeps_tracked_runs_apart_and_counts_their_contacts(tmp_path):
+    def tracked(contacts):
+        track = {"robot_robot_contacts": contacts, "robot_obstacle_contacts": 1}
+        return [{"name": "execution", "executor": "pybullet", "track": track}]
+
+    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000)
+    fake_result(tmp_path / "b", "dcte", 0, True, 28, 5.0, 8000, stages=tracked(0))
+    fake_result(tmp_path / "c", "dcte", 1, False, None, 6.0, 8000, stages=tracked(2))
+    rows = {(row["pipeline"], row["executor"]): row for row in summarise(load_runs([tmp_path]))}
+    assert set(rows) == {("dcte", "grid"), ("dcte", "pybullet")}
+    assert rows[("dcte", "grid")]["contacts"] is None and rows[("dcte", "pybullet")]["contacts"] == 4
+    assert rows[("dcte", "pybullet")]["success_rate"] == 0.5
+    assert "| dcte | pybullet | 3 | 2 | 50% |" in markdown(list(rows.values()))
 
 
 @pytest.mark.parametrize(
@@ -210,4 +226,4 @@ def test_comparison_benchmark_smoke(tmp_path):
         timeout=600,
     )
     assert completed.returncode == 0, completed.stderr
-    assert "| dcte | 2 | 1 |" in completed.stdout and "| cbs | 2 | 1 | 100% |" in completed.stdout
+    assert "| dcte | grid | 2 | 1 |" in completed.stdout and "| cbs | grid | 2 | 1 | 100% |" in completed.stdout

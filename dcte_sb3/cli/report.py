@@ -2,9 +2,10 @@
 
     dcte-report runs/multirun/2026-12-12_10-00-00-000000 [--out report_dir] [--by robots]
 
-Prints one Markdown table per scenario (a row per pipeline: runs, success rate, median and range
-of wall time and env steps, median sum of costs and its ratio to the optimum, and how many times
-faster than the joint DQN DCTE is), and writes the same rows as ``report.csv`` plus
+Prints one Markdown table per scenario (a row per pipeline and executor: runs, success rate,
+median and range of wall time and env steps, median sum of costs and its ratio to the optimum,
+how many times faster than the joint DQN DCTE is, and for ``tracker=pybullet`` runs the contacts
+the tracker counted), and writes the same rows as ``report.csv`` plus
 ``report.png`` (wall time per pipeline; success against robot count) into ``--out`` (default:
 the first directory). Exit status 0, or 2 for bad input (no results, or a file that is not one).
 """
@@ -38,6 +39,8 @@ class Run:
     optimum: int | None
     wall_time_s: float
     env_steps: int
+    executor: str = "grid"
+    contacts: int | None = None
 
 
 def load_runs(directories: list[Path]) -> list[Run]:
@@ -73,26 +76,42 @@ def _read(path: Path) -> Run:
         optimum=data.get("optimal_sum_of_costs"),
         wall_time_s=float(data["wall_time_s"]),
         env_steps=int(data["env_steps"]),
+        **_execution(data.get("stages")),
     )
+
+
+def _execution(stages: object) -> dict:
+    """Which executor ran the plan and, for the pybullet tracker, how many contacts it saw."""
+    executions = [s for s in stages or [] if isinstance(s, dict) and s.get("name") == "execution"]
+    if not executions:
+        return {}
+    last = executions[-1]
+    track = last.get("track")
+    contacts = None
+    if isinstance(track, dict):
+        contacts = int(track.get("robot_robot_contacts", 0)) + int(track.get("robot_obstacle_contacts", 0))
+    return {"executor": str(last.get("executor", "grid")), "contacts": contacts}
 
 
 def summarise(runs: list[Run], by: str = "scenario") -> list[dict]:
     """One row per (scenario, pipeline), or with ``by="robots"`` per (robot count, pipeline)
     over all scenarios with that many robots (for sweeps over random instances)."""
-    groups: dict[tuple[str, str], list[Run]] = defaultdict(list)
+    groups: dict[tuple[str, str, str], list[Run]] = defaultdict(list)
     for run in runs:
         key = run.scenario if by == "scenario" else f"{run.n_robots} robots"
-        groups[(key, run.pipeline)].append(run)
+        groups[(key, run.pipeline, run.executor)].append(run)
     rows = []
-    for (scenario, pipeline), members in sorted(groups.items()):
+    for (scenario, pipeline, executor), members in sorted(groups.items()):
         times = [r.wall_time_s for r in members]
         steps = [r.env_steps for r in members]
         costs = [r.sum_of_costs for r in members if r.success]
         ratios = [r.sum_of_costs / r.optimum for r in members if r.success and r.optimum]
+        contacts = [r.contacts for r in members if r.contacts is not None]
         rows.append(
             {
                 "scenario": scenario,
                 "pipeline": pipeline,
+                "executor": executor,
                 "robots": members[0].n_robots,
                 "runs": len(members),
                 "success_rate": sum(r.success for r in members) / len(members),
@@ -104,13 +123,14 @@ def summarise(runs: list[Run], by: str = "scenario") -> list[dict]:
                 "env_steps_max": max(steps),
                 "sum_of_costs_median": statistics.median(costs) if costs else None,
                 "cost_ratio_to_optimum_median": statistics.median(ratios) if ratios else None,
+                "contacts": sum(contacts) if contacts else None,
             }
         )
     by_scenario = defaultdict(dict)
     for row in rows:
-        by_scenario[row["scenario"]][row["pipeline"]] = row
+        by_scenario[(row["scenario"], row["executor"])][row["pipeline"]] = row
     for row in rows:
-        joint = by_scenario[row["scenario"]].get("joint_dqn")
+        joint = by_scenario[(row["scenario"], row["executor"])].get("joint_dqn")
         speedup = (
             joint["wall_time_median_s"] / row["wall_time_median_s"] if joint and row["pipeline"] == "dcte" else None
         )
@@ -132,17 +152,18 @@ def markdown(rows: list[dict]) -> str:
         lines += [
             f"### {scenario}",
             "",
-            "| pipeline | robots | runs | success | wall s median [min, max] | env steps median [min, max] "
-            "| SoC median | SoC / optimum | joint DQN / DCTE wall time |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "| pipeline | executor | robots | runs | success | wall s median [min, max] "
+            "| env steps median [min, max] | SoC median | SoC / optimum | joint DQN / DCTE wall time | contacts |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in (r for r in rows if r["scenario"] == scenario):
             lines.append(
-                f"| {row['pipeline']} | {row['robots']} | {row['runs']} | {row['success_rate']:.0%} | "
+                f"| {row['pipeline']} | {row['executor']} | {row['robots']} | {row['runs']} | "
+                f"{row['success_rate']:.0%} | "
                 f"{_fmt(row['wall_time_median_s'])} [{_fmt(row['wall_time_min_s'])}, {_fmt(row['wall_time_max_s'])}] | "
                 f"{_fmt(row['env_steps_median'], 0)} [{_fmt(row['env_steps_min'])}, {_fmt(row['env_steps_max'])}] | "
                 f"{_fmt(row['sum_of_costs_median'], 1)} | {_fmt(row['cost_ratio_to_optimum_median'], 3)} | "
-                f"{_fmt(row['joint_dqn_over_dcte_wall_time'])} |"
+                f"{_fmt(row['joint_dqn_over_dcte_wall_time'])} | {_fmt(row['contacts'])} |"
             )
         lines.append("")
     return "\n".join(lines)
