@@ -21,6 +21,8 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+from dcte_sb3.cli.status import quiet_on_broken_pipe
+
 REQUIRED = ("scenario", "pipeline", "seed", "success", "sum_of_costs", "wall_time_s", "env_steps")
 
 
@@ -204,6 +206,7 @@ def plot(runs: list[Run], path: Path) -> None:
     plt.close(figure)
 
 
+@quiet_on_broken_pipe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="dcte-report", description=__doc__.splitlines()[0])
     parser.add_argument("directories", nargs="+", type=Path, help="directories holding result.json files")

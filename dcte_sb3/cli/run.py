@@ -39,6 +39,7 @@ from dcte_sb3.cli.status import (
     EXIT_STATUS_FILE,
     EXIT_SUCCESS,
     exit_codes,
+    quiet_on_broken_pipe,
 )
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
@@ -234,6 +235,7 @@ def _app(cfg: DictConfig) -> None:
         Path(hydra_config.runtime.output_dir, EXIT_STATUS_FILE).write_text(f"{code}\n")
 
 
+@quiet_on_broken_pipe
 def main() -> None:
     stderr = sys.stderr
     startup = StartupStderr(stderr)

@@ -6,6 +6,10 @@ even when the app runs as ``python -m dcte_sb3.cli.run`` (a second copy of that 
 
 from __future__ import annotations
 
+import functools
+import os
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from hydra.experimental.callback import Callback
@@ -14,6 +18,23 @@ from omegaconf import DictConfig
 EXIT_SUCCESS, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 EXIT_STATUS_FILE = "exit_status"
 exit_codes: list[int] = []
+
+
+def quiet_on_broken_pipe(main: Callable) -> Callable:
+    """A command piped into ``head`` ends without a traceback when the reader stops reading
+    (the recipe from Python's signal documentation)."""
+
+    @functools.wraps(main)
+    def wrapper(*args, **kwargs):
+        try:
+            result = main(*args, **kwargs)
+            sys.stdout.flush()
+            return result
+        except BrokenPipeError:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            sys.exit(EXIT_FAILED)
+
+    return wrapper
 
 
 class SweepExitStatus(Callback):

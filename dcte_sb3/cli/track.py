@@ -17,7 +17,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from dcte_sb3.cli.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SUCCESS
+from dcte_sb3.cli.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SUCCESS, quiet_on_broken_pipe
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem
 from dcte_sb3.pipeline.validate import plan_faults
@@ -86,6 +86,7 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+@quiet_on_broken_pipe
 def main(argv: list[str] | None = None) -> None:
     args = _parser().parse_args(argv)
     out = args.out or args.result.parent / TRACK_FILE
