@@ -259,6 +259,7 @@ class _Simulation:
         self.interruptions: list[dict] = []
         self.plan_steps = 0
         self._gif_path = gif_path
+        self._remaining: list[tuple[Cell, ...]] = [() for _ in starts]
         self._frames: list = []
         self._next_frame_s = 0.0
         self._final: TrackRecord | None = None
@@ -300,6 +301,7 @@ class _Simulation:
             if k == plan.horizon:
                 break
             targets = tuple(plan.position(r, k + 1) for r in range(plan.n_robots))
+            self._remaining = [path[k + 1 :] for path in plan.paths]
             blocked = self._blocked_ways(here, targets)
             if blocked:
                 robots = [r + 1 for r, _ in blocked]
@@ -460,7 +462,8 @@ class _Simulation:
 
     def _render(self):
         """A top-down TinyRenderer frame; robots are too small to see at map scale, so each gets
-        a numbered disc drawn over its true position."""
+        a numbered disc drawn over its true position, with the rest of its plan as a line and a
+        ring on its goal."""
         from PIL import Image, ImageDraw
 
         size = GIF_SIZE_PX
@@ -474,10 +477,17 @@ class _Simulation:
         draw = ImageDraw.Draw(image)
         scale = size / (2 * half_extent)
         radius = max(4, round(0.3 * self.cell * scale))
-        for number, robot in enumerate(self.robots, start=1):
-            x, y, _ = robot.pose()
-            px, py = size / 2 + (x - cx) * scale, size / 2 - (y - cy) * scale
-            colour = GIF_COLOURS[(number - 1) % len(GIF_COLOURS)]
+
+        def pixel(x: float, y: float) -> tuple[float, float]:
+            return size / 2 + (x - cx) * scale, size / 2 - (y - cy) * scale
+
+        colours = [GIF_COLOURS[r % len(GIF_COLOURS)] for r in range(len(self.robots))]
+        here = [pixel(*robot.pose()[:2]) for robot in self.robots]
+        for colour, (px, py), path, goal in zip(colours, here, self._remaining, self.goals):
+            draw.line([(px, py)] + [pixel(*self.centre(cell)) for cell in path], fill=colour, width=2)
+            gx, gy = pixel(*self.centre(goal))
+            draw.ellipse([gx - radius, gy - radius, gx + radius, gy + radius], outline=colour, width=2)
+        for number, (colour, (px, py)) in enumerate(zip(colours, here), start=1):
             draw.ellipse([px - radius, py - radius, px + radius, py + radius], fill=colour, outline=(0, 0, 0))
             draw.text((px, py), str(number), fill=(255, 255, 255), anchor="mm")
         draw.text((4, 4), f"t = {self.sim_time_s:5.1f} s, step {self.t}", fill=(0, 0, 0))
