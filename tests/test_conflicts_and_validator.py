@@ -99,10 +99,20 @@ def test_validator_catches_vertex_and_swap_conflicts():
     scenario = make_scenario(np.zeros((3, 3), dtype=bool), [((0, 1), (2, 1)), ((1, 0), (1, 2))])
     vertex = Plan.from_lists([column(1, range(3)), row_path(1, range(3))])
     assert plan_faults(scenario, vertex) == ["robots 1 and 2: vertex conflict at step 1 in [1, 1]"]
-    scenario = make_scenario(np.zeros((1, 3), dtype=bool), [((0, 0), (0, 2)), ((0, 2), (0, 0))])
-    swap = Plan.from_lists([row_path(0, range(3)), row_path(0, range(2, -1, -1))])
-    faults = plan_faults(scenario, swap)
-    assert len(faults) == 1 and "conflict" in faults[0]
+    # two robots trading cells in one step never share a cell: only the swap check can see it
+    scenario = make_scenario(np.zeros((1, 4), dtype=bool), [((0, 0), (0, 2)), ((0, 2), (0, 0))])
+    swap = Plan.from_lists([[(0, 0), (0, 0), (0, 1), (0, 2)], [(0, 2), (0, 1), (0, 0)]])
+    assert plan_faults(scenario, swap) == ["robots 1 and 2: swap conflict between steps 1 and 2 over [0, 0] and [0, 1]"]
+
+
+def test_an_empty_path_is_a_fault_and_the_other_robots_are_still_checked():
+    scenario = make_scenario(np.zeros((3, 3), dtype=bool), [((0, 1), (2, 1)), ((1, 0), (1, 2)), ((2, 2), (0, 2))])
+    # robots 1 and 3 trade cells [1, 1] and [2, 1] between steps 1 and 2
+    plan = Plan.from_lists([column(1, range(3)), [], [(2, 2), (2, 1), (1, 1), (0, 1), (0, 2)]])
+    assert plan_faults(scenario, plan) == [
+        "robot 2: empty path",
+        "robots 1 and 3: swap conflict between steps 1 and 2 over [1, 1] and [2, 1]",
+    ]
 
 
 # --- A* and space-time A* --------------------------------------------------------------------

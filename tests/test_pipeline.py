@@ -4,9 +4,9 @@ import pytest
 from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
 from dcte_sb3.pipeline.dcte import DCTEPipeline
-from dcte_sb3.pipeline.execute import GridExecutor
+from dcte_sb3.pipeline.execute import Execution, GridExecutor
 from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
-from dcte_sb3.pipeline.plan import Conflict, Plan
+from dcte_sb3.pipeline.plan import Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
     collision_area,
@@ -145,3 +145,26 @@ def test_a_cluster_replans_around_another_cluster_still_in_conflict():
     assert cluster_conflicts(detect_conflicts(plan)) == [(0, 1), (2, 3)]
     result = DCTEPipeline(astar_individual_paths, replan_prioritized).run(scenario, RunContext(agent=None))
     assert result.success, result.failure
+
+
+def test_contacts_before_a_stage6_interruption_fail_the_run():
+    """A physical executor reports contacts in the segment that ends at an interruption; the
+    grid validator cannot see them, so the pipeline must count every segment's contacts."""
+    scenario = make_scenario(np.zeros((3, 5), dtype=bool), [((0, 0), (0, 4)), ((2, 0), (2, 4))])
+    calls = []
+
+    def touching_then_clean(problem, plan, events, time_offset=0):
+        calls.append(time_offset)
+        if time_offset > 0:
+            return GridExecutor()(problem, plan, events, time_offset)
+        executed = Plan(tuple(path[:2] for path in plan.paths))
+        report = StageReport("execution", 0.0, success=False, details={"collisions": ["contact"]})
+        return Execution(executed, (False, False), ("robots 1 and 2: contact at 0.5 s",), (), 1, report)
+
+    result = DCTEPipeline(astar_individual_paths, replan_prioritized).run(
+        scenario, RunContext(agent=None), touching_then_clean
+    )
+    assert calls == [0, 1]
+    assert plan_faults(scenario, result.plan) == []  # the grid sees nothing wrong ...
+    assert not result.success  # ... but the contact counts
+    assert "robots 1 and 2: contact at 0.5 s" in result.failure

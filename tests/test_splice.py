@@ -38,3 +38,15 @@ def test_a_wait_that_avoids_a_conflict_is_kept():
     plan = Plan.from_lists([[(0, 1), (1, 1), (2, 1)], [(1, 0), (1, 0), (1, 1), (1, 2)]])
     assert detect_conflicts(plan) == []
     assert remove_needless_waits(plan) == plan
+
+
+def test_a_robot_parked_before_the_window_gets_its_segment_at_t_start():
+    # robot 0 arrives at (0, 2) at t = 2 and parks; robot 1 runs along row 0 through (0, 2) at
+    # t = 5. The joint solution for steps 4..6 has robot 0 step aside at t = 5 and come back.
+    plan = Plan.from_lists([row_path(0, range(3)), row_path(0, range(7, -1, -1))])
+    assert [(c.kind, c.t) for c in detect_conflicts(plan)] == [("vertex", 5)]
+    segment = ((0, 2), (1, 2), (0, 2))
+    spliced = splice_paths(plan, [0], 4, 6, [segment])
+    assert [spliced.position(0, t) for t in range(4, 7)] == list(segment)
+    assert spliced.paths[0] == ((0, 0), (0, 1), (0, 2), (0, 2)) + segment
+    assert detect_conflicts(spliced) == []

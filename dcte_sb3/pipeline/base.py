@@ -82,14 +82,18 @@ class Pipeline(ABC):
         upcoming = list(scenario.events)
         offset = 0
         replans = 0
+        # Contacts of every execution segment count, also those before a stage-6 interruption:
+        # the next segment starts a fresh list, and the grid validator never sees physical contacts.
+        collisions: list[str] = []
         while plan is not None:
             execution = executor(problem, plan, upcoming, offset)
             stages.append(execution.report)
             applied += execution.applied_events
+            collisions += execution.collisions
             executed = execution.executed if executed is None else _concatenate(executed, execution.executed)
             if execution.interrupted_at is None:
-                if not execution.success:
-                    failure = "execution failed: " + "; ".join(execution.collisions or ("a robot missed its goal",))
+                if collisions or not all(execution.reached_goal):
+                    failure = "execution failed: " + "; ".join(collisions or ("a robot missed its goal",))
                 break
             if replans == self.max_event_replans:
                 failure = (

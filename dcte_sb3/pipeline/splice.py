@@ -26,10 +26,12 @@ def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, se
                 f"robot {robot + 1}: the segment must run from {list(entry)} to {list(leave)}, "
                 f"got {[list(c) for c in segment[:1]]} ... {[list(c) for c in segment[-1:]]}"
             )
-        path = paths[robot]
-        before = path[:t_start]
+        path = tuple(paths[robot])
+        # A robot whose path ends before t_start is parked on its last cell: pad it up to t_start,
+        # so that its segment starts at t_start, in step with the other robots' segments.
+        before = path[:t_start] + (path[-1],) * (t_start - len(path))
         after = path[t_end + 1 :]
-        paths[robot] = tuple(before) + tuple(segment) + tuple(after)
+        paths[robot] = before + tuple(segment) + after
     return Plan(tuple(paths))
 
 

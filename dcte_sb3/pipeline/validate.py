@@ -47,10 +47,14 @@ def plan_faults(scenario: Scenario, plan: Plan, events: Sequence[ObstacleEvent] 
 def _conflict_faults(plan: Plan) -> list[str]:
     """Vertex and swap conflicts, found with plain loops on purpose: the validator shares no
     code with the pipeline's vectorised conflict detection, so a bug there cannot hide here."""
-    faults = []
+    faults: list[str] = []
+    # An empty path (reported above) has no cell to compare; the others are still checked.
+    robots = [robot for robot in range(plan.n_robots) if plan.paths[robot]]
+    if not robots:
+        return faults
     for t in range(plan.horizon + 1):
         holders: dict[tuple[int, int], int] = {}
-        for robot in range(plan.n_robots):
+        for robot in robots:
             cell = plan.position(robot, t)
             if cell in holders:
                 faults.append(
@@ -60,7 +64,7 @@ def _conflict_faults(plan: Plan) -> list[str]:
         if t == plan.horizon:
             break
         moves = {}
-        for robot in range(plan.n_robots):
+        for robot in robots:
             a, b = plan.position(robot, t), plan.position(robot, t + 1)
             if a != b:
                 if (b, a) in moves:
