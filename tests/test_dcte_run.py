@@ -157,6 +157,17 @@ def test_bad_scenarios_exit_2_with_one_line_and_no_run_output(tmp_path, name):
     assert not (run_dir / "result.json").exists()
 
 
+def test_a_crashed_run_leaves_a_failed_result_and_its_traceback(tmp_path):
+    # a stage callable that cannot take the stage's arguments: a crash inside the pipeline
+    completed, run_dir = dcte_run(tmp_path, "pipeline.plan_individually._target_=builtins.divmod", "plot=false")
+    assert completed.returncode == 1
+    assert "internal error: TypeError" in completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["success"] is False and result["failure"].startswith("internal error: TypeError")
+    assert "Traceback" in result["error"] and "divmod" in result["error"]
+    assert "divmod" in (run_dir / "error.txt").read_text()
+
+
 def test_joint_dqn_over_too_many_robots_is_bad_input(tmp_path):
     completed, _ = dcte_run(tmp_path, "pipeline=joint_dqn", "scenario=warehouse", timeout=120)
     assert completed.returncode == 2

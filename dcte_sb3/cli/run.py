@@ -180,6 +180,14 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             file=sys.stderr,
         )
         raise KeyboardInterrupt from None  # and stop a sweep as well
+    except Exception as error:
+        # A crash is a failed run, not a missing one: success rates must count it.
+        result = PipelineResult(False, None, finished, failure=f"internal error: {error!r}")
+        record = result_record(
+            scenario, pipeline.name, int(cfg.seed), result, time.perf_counter() - started, interrupted=False
+        )
+        write_result(run_dir, record | {"error": traceback.format_exc()})
+        raise
     wall_time = time.perf_counter() - started
     record = result_record(
         scenario,
