@@ -114,3 +114,74 @@ def test_save_and_load_round_trip(tmp_path):
 def test_n_step_returns_are_refused():
     with pytest.raises(ValueError, match="n_steps=1"):
         PERDQN("MlpPolicy", vec_env(), n_steps=3, **HYPERPARAMETERS)
+
+
+# --- the prioritized loss, step by step ----------------------------------------------------
+
+
+def _model_with_batch(weights, rewards, seed=0):
+    """A PERDQN whose buffer always returns one fixed batch of two transitions."""
+    model = PERDQN("MlpPolicy", vec_env(n_envs=1), seed=seed, **(HYPERPARAMETERS | {"learning_starts": 0}))
+    model.set_logger(configure(None, []))
+    env = make_env()
+    obs, _ = env.reset(seed=0)
+    next_obs, *_ = env.step(3)
+    buffer = model.replay_buffer
+    for _ in range(2):
+        buffer.add(obs[None], next_obs[None], np.array([[3]]), np.array([0.0]), np.array([0.0]), [{}])
+    batch = buffer.sample(2)._replace(
+        observations=th.as_tensor(np.stack([obs, obs])),
+        next_observations=th.as_tensor(np.stack([next_obs, next_obs])),
+        actions=th.tensor([[3], [1]]),
+        rewards=th.tensor(rewards, dtype=th.float32).reshape(-1, 1),
+        dones=th.zeros(2, 1),
+        weights=th.tensor(weights, dtype=th.float32).reshape(-1, 1),
+        indices=np.array([0, 1]),
+    )
+    buffer.sample = lambda batch_size, env=None: batch
+    return model, batch
+
+
+def _parameters_after_one_step(weights, rewards):
+    model, _ = _model_with_batch(weights, rewards)
+    model.train(gradient_steps=1, batch_size=2)
+    return th.cat([p.detach().ravel() for p in model.q_net.parameters()])
+
+
+def test_a_zero_weight_sample_contributes_no_gradient():
+    # the second sample's reward differs between the runs: with weight 0 it must not matter
+    reference = _parameters_after_one_step([1.0, 0.0], [0.5, 0.0])
+    assert th.equal(reference, _parameters_after_one_step([1.0, 0.0], [0.5, 7.0]))
+    # and with a positive weight it does (so the comparison above can fail)
+    assert not th.equal(
+        _parameters_after_one_step([1.0, 0.5], [0.5, 0.0]), _parameters_after_one_step([1.0, 0.5], [0.5, 7.0])
+    )
+
+
+def test_written_back_priorities_are_the_batchs_own_td_errors():
+    model, batch = _model_with_batch([1.0, 1.0], [0.5, -2.0])
+    buffer = model.replay_buffer
+    with th.no_grad():
+        q = model.q_net(batch.observations).gather(1, batch.actions).ravel()
+        target = batch.rewards.ravel() + model.gamma * model.q_net_target(batch.next_observations).max(dim=1).values
+    model.train(gradient_steps=1, batch_size=2)
+    expected = (np.abs((target - q).numpy()) + buffer.epsilon) ** buffer.alpha
+    np.testing.assert_allclose(buffer.tree.priorities[:2], expected, rtol=1e-5)
+
+
+def test_beta_reaches_final_beta_at_the_end_of_the_budget():
+    model = PERDQN(
+        "MlpPolicy", vec_env(n_envs=2), seed=0, replay_buffer_kwargs={"beta0": 0.4, "final_beta": 0.9}, **HYPERPARAMETERS
+    )
+    model.learn(1_000)
+    assert model.replay_buffer.beta == pytest.approx(0.9)
+
+
+def test_beta_is_annealed_over_the_budget_so_an_early_stop_ends_below_final_beta():
+    from stable_baselines3.common.callbacks import StopTrainingOnMaxEpisodes
+
+    model = PERDQN("MlpPolicy", vec_env(n_envs=1), seed=0, **HYPERPARAMETERS)
+    model.learn(100_000, callback=StopTrainingOnMaxEpisodes(max_episodes=20))
+    assert model.num_timesteps < 100_000
+    progress = model.num_timesteps / 100_000
+    assert model.replay_buffer.beta == pytest.approx(0.4 + 0.6 * progress, abs=0.01)

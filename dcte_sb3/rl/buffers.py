@@ -4,7 +4,7 @@ Transition i is sampled with probability ``P(i) = p_i**alpha / sum_k p_k**alpha`
 ``p_i = |delta_i| + epsilon`` is its last absolute TD error; a new transition gets the largest
 priority seen so far, so it is replayed at least once soon. The bias this brings is corrected by
 importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_j w_j`` over the batch, with beta
-annealed from ``beta0`` to ``final_beta`` as training progresses.
+annealed from ``beta0`` to ``final_beta`` over the training budget (:meth:`anneal_beta`).
 """
 
 from __future__ import annotations

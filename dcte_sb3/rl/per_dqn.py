@@ -16,8 +16,10 @@ class PERDQN(DQN):
     Takes DQN's arguments. Unless ``replay_buffer_class`` says otherwise it uses a
     :class:`PrioritizedReplayBuffer` (configure it with ``replay_buffer_kwargs``, e.g.
     ``{"alpha": 0.6, "beta0": 0.4}``). Each gradient step weights the Huber loss by the
-    importance-sampling weights and writes the new absolute TD errors back as priorities; beta is
-    annealed with training progress. With another buffer class it is exactly :class:`DQN`.
+    importance-sampling weights and writes the new absolute TD errors back as priorities. Beta is
+    annealed over the ``learn()`` budget, as SB3 anneals exploration: it reaches ``final_beta`` at
+    ``total_timesteps``, so a run that a callback stops early (this toolkit's early stopping)
+    ends with beta below ``final_beta``. With another buffer class it is exactly :class:`DQN`.
 
     Logged beside DQN's ``train/loss``: ``train/beta``, ``train/mean_priority`` and
     ``train/td_error`` (mean absolute TD error of the sampled batches).
