@@ -89,7 +89,7 @@ def test_cbs_matches_an_exhaustive_search(problem):
     try:
         scenario = make_scenario(grid, list(zip(starts, goals)))
     except ScenarioError:
-        return
+        assume(False)
     result = conflict_based_search(scenario.grid, starts, goals, time_limit_s=3)
     # CBS is complete, but its tree can grow exponentially where robots must clear a corridor
     # for each other (see the next test): a time-out is no answer, not a wrong one.

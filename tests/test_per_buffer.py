@@ -105,11 +105,19 @@ def test_new_transitions_get_the_maximum_priority():
     assert buffer.tree.priorities[2] == pytest.approx(5.0 + buffer.epsilon)
 
 
-def test_wrap_around_overwrites_oldest_priorities():
-    buffer = make_buffer(size=4, n_envs=2)  # SB3 divides: 2 slots per env
-    fill(buffer, 3)
+def test_wrap_around_overwrites_the_oldest_transitions_and_their_priorities():
+    buffer = make_buffer(size=4, n_envs=2, alpha=1.0)  # SB3 divides: 2 slots per env
+    fill(buffer, 2)
+    buffer.update_priorities(np.arange(4), np.array([0.1, 0.2, 0.3, 0.4]))
+    obs = np.zeros((2, 3), dtype=np.float32)
+    buffer.add(obs, obs, np.array([0, 1]), np.array([20.0, 21.0]), np.zeros(2), [{}, {}])  # a third step
     assert buffer.full and buffer.n_transitions == 4
-    assert (buffer.tree.priorities > 0).all()
+    np.testing.assert_allclose(buffer.rewards[0], [20.0, 21.0])  # slot 0 now holds step 2
+    np.testing.assert_allclose(buffer.rewards[1], [10.0, 11.0])  # slot 1 still holds step 1
+    # slot 0's transitions are new: they get the largest priority seen; slot 1's keep theirs
+    priorities = buffer.tree.priorities
+    np.testing.assert_allclose(priorities[:2], buffer.max_priority)
+    np.testing.assert_allclose(priorities[2:], [0.3 + buffer.epsilon, 0.4 + buffer.epsilon])
 
 
 def test_beta_annealing():

@@ -1,5 +1,5 @@
-"""Property tests: every success any pipeline reports passes the validator, and the validator
-catches every kind of injected fault."""
+"""Property tests: every success any pipeline reports passes an independent check, and the
+validator catches every kind of injected fault."""
 
 import functools
 
@@ -34,6 +34,42 @@ def scenarios(draw, max_side=6, max_robots=4):
         assume(False)
 
 
+def independent_check(scenario, paths):
+    """Whether ``paths`` solve ``scenario``, by a few plain lines that share nothing with the
+    package: the pipeline's own success rests on its validator, so a test must not use it too."""
+    if len(paths) != scenario.n_robots:
+        return False
+    for path, robot in zip(paths, scenario.robots):
+        if not path or path[0] != robot.start or path[-1] != robot.goal:
+            return False
+        for (r0, c0), (r1, c1) in zip(path, path[1:]):
+            if abs(r0 - r1) + abs(c0 - c1) > 1:
+                return False
+        for r, c in path:
+            if not (0 <= r < scenario.grid.shape[0] and 0 <= c < scenario.grid.shape[1]) or scenario.grid[r][c]:
+                return False
+    horizon = max(len(path) for path in paths)
+    at = [[path[min(t, len(path) - 1)] for path in paths] for t in range(horizon + 1)]
+    for t in range(horizon + 1):
+        if len(set(at[t])) < len(paths):
+            return False
+        if t < horizon:
+            for i in range(len(paths)):
+                for j in range(len(paths)):
+                    if i != j and at[t][i] == at[t + 1][j] and at[t][j] == at[t + 1][i] and at[t][i] != at[t][j]:
+                        return False
+    return True
+
+
+def test_the_independent_check_is_not_blind():
+    scenario = make_scenario(np.zeros((1, 3), dtype=bool), [((0, 0), (0, 1)), ((0, 1), (0, 0))])
+    assert not independent_check(scenario, [((0, 0), (0, 1)), ((0, 1), (0, 0))])  # a swap
+    scenario = make_scenario(np.zeros((2, 2), dtype=bool), [((0, 0), (0, 1)), ((1, 1), (1, 0))])
+    assert independent_check(scenario, [((0, 0), (0, 1)), ((1, 1), (1, 0))])
+    assert not independent_check(scenario, [((0, 0), (0, 1)), ((1, 1), (0, 1), (1, 1), (1, 0))])  # vertex
+    assert not independent_check(scenario, [((0, 0), (1, 1), (0, 1)), ((1, 1), (1, 0))])  # diagonal jump
+
+
 PIPELINES = {
     "dcte (A*, prioritized)": DCTEPipeline(astar_individual_paths, replan_prioritized),
     "cbs": CBSPipeline(time_limit_s=5),
@@ -46,7 +82,7 @@ PIPELINES = {
 def test_every_reported_success_passes_the_validator(name, scenario):
     result = PIPELINES[name].run(scenario, RunContext(agent=None))
     if result.success:
-        assert plan_faults(scenario, result.plan) == []
+        assert independent_check(scenario, result.plan.paths)
     else:
         assert result.failure
 
@@ -66,7 +102,7 @@ def test_every_success_the_learned_dcte_stages_report_passes_the_validator(scena
     pipeline = DCTEPipeline(learn_individual_paths, functools.partial(replan_jointly, max_attempts=1))
     result = pipeline.run(scenario, _learned_context())
     if result.success:
-        assert plan_faults(scenario, result.plan) == []
+        assert independent_check(scenario, result.plan.paths)
     else:
         assert result.failure
 

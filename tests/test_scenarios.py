@@ -232,9 +232,18 @@ def test_distance_map_is_bfs(paper3):
     dist = distance_map(paper3.grid, (0, 4))
     assert dist[0, 4] == 0 and dist[9, 4] == 9
     assert dist[1, 1] == UNREACHABLE
-    # a neighbour of any reached free cell differs by at most one
     free = ~paper3.grid
-    assert (dist[free] >= 0).all()
+    assert (dist[free] >= 0).all()  # paper3's free cells are all connected
+    rows, cols = paper3.grid.shape
+    for row, col in np.argwhere(free):
+        neighbours = [
+            dist[r, c]
+            for r, c in ((row - 1, col), (row + 1, col), (row, col - 1), (row, col + 1))
+            if 0 <= r < rows and 0 <= c < cols and free[r, c]
+        ]
+        # free neighbours differ by at most one, and every cell but the source has one step closer
+        assert all(abs(d - dist[row, col]) <= 1 for d in neighbours)
+        assert dist[row, col] == 0 or min(neighbours) == dist[row, col] - 1
 
 
 @settings(max_examples=60, deadline=None)

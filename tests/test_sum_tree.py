@@ -47,9 +47,13 @@ def test_sum_tree_matches_brute_force(operations, fractions):
     cumulative = np.cumsum(reference)
     expected = np.searchsorted(cumulative, values, side="right")
     # Within rounding of the prefix sums the found leaf is the brute-force one, and never empty.
+    # Rounding is relative to the sums, so the tolerance is a tiny fraction of the total: a
+    # fixed rtol would let a search skip whole leaves whose priority is small beside the total.
     assert (reference[found] > 0).all()
-    close = np.isclose(values, cumulative[np.clip(expected, 0, capacity - 1)]) | np.isclose(
-        values, np.concatenate([[0.0], cumulative])[np.clip(expected, 0, capacity)]
+    tolerance = 1e-9 * reference.sum()
+    bounds = np.concatenate([[0.0], cumulative])
+    close = (np.abs(values - cumulative[np.clip(expected, 0, capacity - 1)]) <= tolerance) | (
+        np.abs(values - bounds[np.clip(expected, 0, capacity)]) <= tolerance
     )
     assert ((found == expected) | close).all()
 

@@ -14,6 +14,7 @@ from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem
 from dcte_sb3.tracker import PybulletTracker, WaypointController, track_plan
+from dcte_sb3.tracker.limo import AXLE_FRICTION_SCALE
 from dcte_sb3.world import ObstacleEvent, scenario_from_dict
 
 
@@ -61,8 +62,8 @@ def test_tracker_refuses_a_control_rate_that_does_not_divide_the_physics_rate():
 # --- the LIMO model --------------------------------------------------------------------------
 
 
-def test_limo_turns_in_place_at_most_of_the_commanded_rate():
-    """The known skid-steer pitfall: isotropic wheel friction turns at a few percent of omega."""
+def _turn_rate_in_place(axle_friction_scale):
+    """Fraction of a commanded 0.5 rad/s a LIMO turns at on the spot over 2 s, and its drift (m)."""
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
@@ -73,7 +74,7 @@ def test_limo_turns_in_place_at_most_of_the_commanded_rate():
         bullet.setGravity(0, 0, -9.81)
         bullet.setPhysicsEngineParameter(enableConeFriction=0)
         bullet.createMultiBody(0, bullet.createCollisionShape(pybullet.GEOM_PLANE))
-        robot = Limo(bullet, 0.0, 0.0)
+        robot = Limo(bullet, 0.0, 0.0, axle_friction_scale=axle_friction_scale)
         for _ in range(60):
             bullet.stepSimulation()
         robot.drive(0.0, 0.5)
@@ -86,8 +87,21 @@ def test_limo_turns_in_place_at_most_of_the_commanded_rate():
         x, y, _ = robot.pose()
     finally:
         bullet.disconnect()
-    assert turned / 2.0 > 0.8 * 0.5
-    assert math.hypot(x, y) < 0.05  # in place
+    return turned / 2.0 / 0.5, math.hypot(x, y)
+
+
+def test_isotropic_wheel_friction_keeps_a_skid_steer_limo_from_turning():
+    """The known skid-steer pitfall: with the same friction along the axle as along the rolling
+    direction, a body whose wheelbase exceeds its track does not turn on the spot."""
+    rate, _ = _turn_rate_in_place(axle_friction_scale=1.0)
+    assert abs(rate) < 0.05
+
+
+def test_limo_turns_in_place_at_most_of_the_commanded_rate():
+    """The fix: low friction along the axle (the bundled model's default)."""
+    rate, drift = _turn_rate_in_place(axle_friction_scale=AXLE_FRICTION_SCALE)
+    assert rate > 0.8
+    assert drift < 0.05  # in place
 
 
 # --- tracking --------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ BODY_LENGTH_M, BODY_WIDTH_M, BODY_HEIGHT_M = 0.322, 0.220, 0.251
 WHEELBASE_M, TRACK_M, WHEEL_RADIUS_M, MASS_KG = 0.200, 0.175, 0.045, 4.8
 BODY_RADIUS_M = math.hypot(BODY_LENGTH_M, BODY_WIDTH_M) / 2  # the circle round the footprint
 # Low friction along the axle lets the skid-steer body turn in place; with isotropic friction a
-# body whose wheelbase exceeds its track turns at a few percent of the commanded rate.
+# body whose wheelbase exceeds its track does not turn on the spot (tests/test_tracker.py).
 AXLE_FRICTION_SCALE = 0.2
 WHEEL_TORQUE_NM = 2.0
 LEFT_WHEELS, RIGHT_WHEELS = (
@@ -27,7 +27,9 @@ LEFT_WHEELS, RIGHT_WHEELS = (
 class Limo:
     """One LIMO body in a pybullet client, driven like the real one by a (v, omega) command."""
 
-    def __init__(self, bullet, x: float, y: float, yaw: float = 0.0) -> None:
+    def __init__(
+        self, bullet, x: float, y: float, yaw: float = 0.0, axle_friction_scale: float = AXLE_FRICTION_SCALE
+    ) -> None:
         self._p = bullet
         self.body = bullet.loadURDF(URDF_PATH, [x, y, 0.001], bullet.getQuaternionFromEuler([0, 0, yaw]))
         joints = {bullet.getJointInfo(self.body, j)[1].decode(): j for j in range(bullet.getNumJoints(self.body))}
@@ -36,7 +38,7 @@ class Limo:
         self._wheels = self._left + self._right
         for joint in self._wheels:
             bullet.changeDynamics(
-                self.body, joint, lateralFriction=1.0, anisotropicFriction=[1.0, AXLE_FRICTION_SCALE, 1.0]
+                self.body, joint, lateralFriction=1.0, anisotropicFriction=[1.0, axle_friction_scale, 1.0]
             )
 
     def pose(self) -> tuple[float, float, float]:
