@@ -13,6 +13,8 @@ seed: 0
 n_jobs: 2              # worker processes for stage 1 (one torch thread each)
 progress_bar: true     # SB3's progress bar for each training (stage 1 only when n_jobs is 1)
 plot: true             # write plan.png
+time_limit_s: null     # wall-clock budget of the whole run in seconds; past it the run stops
+                       # at the next safe point with "timed_out": true and exit status 1
 optimum_time_limit_s: 10  # CBS time for result.json's optimal_sum_of_costs (0: skip)
 resume: null           # a run directory to continue, e.g. dcte-run resume=runs/paper3/dcte/<run>:
                        # its own config is used and its finished stages are read from its cache/
@@ -21,7 +23,7 @@ hydra:
   job:
     chdir: false
   run:
-    dir: ${dcte.run_dir:${resume},runs/${dcte.stem:${scenario.path}}/${pipeline.name}/${now:%Y-%m-%d_%H-%M-%S-%f}_seed${seed}}
+    dir: ${dcte.run_dir:${resume},runs/${dcte.scenario_dir:${scenario}}/${pipeline.name}/${now:%Y-%m-%d_%H-%M-%S-%f}_seed${seed}}
   # a resumed run keeps the original .hydra/ snapshot and writes its own under .hydra/resume/
   output_subdir: ${dcte.hydra_subdir:${resume}}
   callbacks:

@@ -1,8 +1,5 @@
 import heapq
 import itertools
-import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,8 +8,6 @@ from hypothesis import strategies as st
 
 from dcte_sb3.baselines.cbs import CBSPipeline, Constraints, conflict_based_search, constrained_astar
 from dcte_sb3.baselines.joint_dqn import JointDQNPipeline
-from dcte_sb3.cli.report import load_runs, markdown, summarise
-from dcte_sb3.cli.report import main as report_main
 from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline.base import PlanningInputError
 from dcte_sb3.pipeline.conflicts import detect_conflicts
@@ -148,82 +143,3 @@ def test_joint_dqn_solves_a_small_crossing():
     result = JointDQNPipeline(timesteps_per_robot=10_000).run(scenario, context)
     assert result.success, result.failure
     assert detect_conflicts(result.plan) == [] and result.env_steps > 0
-
-
-# --- dcte-report -----------------------------------------------------------------------------
-def fake_result(directory, pipeline, seed, success, cost, seconds, steps, optimum=28, robots=3, stages=()):
-    directory.mkdir(parents=True)
-    record = {
-        "stages": list(stages),
-        "scenario": {"name": "paper3", "robots": [{}] * robots},
-        "pipeline": pipeline,
-        "seed": seed,
-        "success": success,
-        "sum_of_costs": cost if success else None,
-        "optimal_sum_of_costs": optimum,
-        "wall_time_s": seconds,
-        "env_steps": steps,
-    }
-    (directory / "result.json").write_text(json.dumps(record))
-
-
-def test_report_tables_ratios_and_files(tmp_path):
-    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000)
-    fake_result(tmp_path / "b", "dcte", 1, True, 30, 4.0, 9000)
-    fake_result(tmp_path / "c", "joint_dqn", 0, False, None, 30.0, 90000)
-    fake_result(tmp_path / "d", "joint_dqn", 1, True, 28, 10.0, 40000)
-    rows = {row["pipeline"]: row for row in summarise(load_runs([tmp_path]))}
-    assert rows["dcte"]["success_rate"] == 1.0 and rows["joint_dqn"]["success_rate"] == 0.5
-    assert rows["dcte"]["wall_time_median_s"] == 3.0 and rows["dcte"]["sum_of_costs_median"] == 29
-    assert rows["dcte"]["cost_ratio_to_optimum_median"] == pytest.approx((1 + 30 / 28) / 2)
-    assert rows["dcte"]["joint_dqn_over_dcte_wall_time"] == pytest.approx(20.0 / 3.0)  # failures count at their time
-    assert "| dcte | grid | 3 | 2 | 100% |" in markdown(list(rows.values()))
-    assert report_main([str(tmp_path)]) == 0
-    assert (tmp_path / "report.csv").read_text().startswith("scenario,pipeline,executor,robots")
-    assert (tmp_path / "report.png").stat().st_size > 0
-
-
-def test_report_keeps_tracked_runs_apart_and_counts_their_contacts(tmp_path):
-    def tracked(contacts):
-        track = {"robot_robot_contacts": contacts, "robot_obstacle_contacts": 1}
-        return [{"name": "execution", "executor": "pybullet", "track": track}]
-
-    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000)
-    fake_result(tmp_path / "b", "dcte", 0, True, 28, 5.0, 8000, stages=tracked(0))
-    fake_result(tmp_path / "c", "dcte", 1, False, None, 6.0, 8000, stages=tracked(2))
-    rows = {(row["pipeline"], row["executor"]): row for row in summarise(load_runs([tmp_path]))}
-    assert set(rows) == {("dcte", "grid"), ("dcte", "pybullet")}
-    assert rows[("dcte", "grid")]["contacts"] is None and rows[("dcte", "pybullet")]["contacts"] == 4
-    assert rows[("dcte", "pybullet")]["success_rate"] == 0.5
-    assert "| dcte | pybullet | 3 | 2 | 50% |" in markdown(list(rows.values()))
-
-
-@pytest.mark.parametrize(
-    ("content", "message"),
-    [("{not json", "not a readable JSON file"), ('{"seed": 1}', "not a dcte-run result (missing scenario")],
-)
-def test_report_refuses_what_is_not_a_result(tmp_path, content, message):
-    (tmp_path / "x").mkdir()
-    (tmp_path / "x" / "result.json").write_text(content)
-    completed = subprocess.run(
-        [sys.executable, "-m", "dcte_sb3.cli.report", str(tmp_path)], capture_output=True, text=True, timeout=60
-    )
-    assert completed.returncode == 2 and message in completed.stderr
-    assert completed.stderr.count("\n") == 1 and "Traceback" not in completed.stderr
-
-
-def test_report_on_an_empty_directory(tmp_path, capsys):
-    assert report_main([str(tmp_path)]) == 2
-    assert "no result.json" in capsys.readouterr().err
-
-
-@pytest.mark.slow
-def test_comparison_benchmark_smoke(tmp_path):
-    completed = subprocess.run(
-        [sys.executable, "benchmarks/compare.py", "smoke", "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert completed.returncode == 0, completed.stderr
-    assert "| dcte | grid | 2 | 1 |" in completed.stdout and "| cbs | grid | 2 | 1 | 100% |" in completed.stdout

@@ -186,12 +186,13 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     "override, message",
     [
-        ("scenario=nope", "Could not find 'scenario/nope'; Available options in 'scenario': corridor, paper3"),
+        ("scenario=nope", "Could not find 'scenario/nope'; Available options in 'scenario': corridor, movingai, paper3"),
         ("nokey=3", "Could not override 'nokey'"),
         ("seed=[", "no viable alternative at input '['"),
         ("+scenario.foo=1", "scenario: load_scenario() got an unexpected keyword argument 'foo'"),
         ("seed=abc", "seed must be an integer, got 'abc'"),
         ("n_jobs=0", "n_jobs must be an integer >= 1, got 0"),
+        ("time_limit_s=-1", "time_limit_s must be null or a number > 0, got -1"),
         ("plot=maybe", "plot must be true or false"),
         ("tracker.control_hz=70", "tracker control_hz must divide 240"),
     ],

@@ -127,7 +127,6 @@ BASE_MAP = "map: |\n  ....\n  .@..\n  ....\n"
             ["robot 1 goal [1, 2] is unreachable from its start [0, 0]"],
         ),
         (BASE_MAP + "robots: []\n", ["no robots"]),
-        (BASE_MAP + "robots:\n  - {start: [0, 0], goal: [0, 0]}\n", ["robot 1 start and goal are the same"]),
         (BASE_MAP + "robots:\n  - {start: [0, a], goal: [0, 1]}\n", ["robot 1 start must be [row, col]"]),
         (BASE_MAP + "robots:\n  - {start: [0, 0]}\n", ["robot 1 must be a mapping with exactly"]),
         (BASE_MAP + "robot: []\n", ["unknown key(s) robot"]),

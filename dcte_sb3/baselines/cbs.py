@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dcte_sb3.deadline import TimeLimitReached
 from dcte_sb3.pipeline.astar import backtrack
 from dcte_sb3.pipeline.base import Pipeline
 from dcte_sb3.pipeline.conflicts import detect_conflicts
@@ -160,7 +161,9 @@ def conflict_based_search(
 class CBSPipeline(Pipeline):
     """``pipeline=cbs``: the whole plan by Conflict-Based Search, then execution and validation.
 
-    :param time_limit_s: search time per planning call; past it the run fails honestly.
+    :param time_limit_s: search time per planning call; past it the run fails honestly. It
+        never exceeds what is left of the run's own ``time_limit_s``: when that is what runs
+        out, the run stops as timed out.
     :param max_nodes: constraint-tree nodes per planning call.
     """
 
@@ -170,11 +173,15 @@ class CBSPipeline(Pipeline):
     name: str = "cbs"
 
     def plan(self, problem, robots, keep, context, stages, areas, round_name):
-        result = conflict_based_search(
-            problem.grid, list(problem.starts), list(problem.goals), self.time_limit_s, self.max_nodes
-        )
+        limit = self.time_limit_s
+        run_limit_binds = context.deadline is not None and context.deadline.remaining_s() < limit
+        if run_limit_binds:
+            limit = max(context.deadline.remaining_s(), 0.0)
+        result = conflict_based_search(problem.grid, list(problem.starts), list(problem.goals), limit, self.max_nodes)
         details = {"planner": "cbs", "expanded_nodes": result.expanded, "timed_out": result.timed_out}
         stages.append(StageReport("cbs", result.wall_time_s, 0, result.plan is not None, details))
+        if result.timed_out and run_limit_binds:
+            raise TimeLimitReached(context.deadline.limit_s, round_name.replace("stage1", "cbs"))
         if result.plan is None:
             why = f"time limit {self.time_limit_s} s" if result.timed_out else "no plan exists"
             return None, f"CBS found no plan ({why}, {result.expanded} nodes)"

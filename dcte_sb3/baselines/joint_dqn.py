@@ -57,6 +57,7 @@ class JointDQNPipeline(Pipeline):
             tb_log_name=f"{round_name.removesuffix('stage1')}joint_dqn",
             progress_bar=context.progress_bar,
             model_path=None if context.models_dir is None else str(context.models_dir / f"{round_name}_joint_dqn.zip"),
+            deadline=context.deadline,
         )
         solved = result.best is not None
         details = {"planner": "joint_per_dqn", "robots": n, "joint_actions": 5**n, "budget": budget}

@@ -41,7 +41,9 @@ from dcte_sb3.cli.status import (
     exit_codes,
     quiet_on_broken_pipe,
 )
+from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.config import CONF_DIR
+from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
@@ -51,7 +53,14 @@ from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.world import ScenarioError
 
-OmegaConf.register_new_resolver("dcte.stem", lambda path: Path(str(path)).stem, replace=True)
+def _scenario_dir(scenario: DictConfig) -> str:
+    """A run directory name for the scenario config: its file's stem, or its name."""
+    if scenario.get("path") is not None:
+        return Path(str(scenario.path)).stem
+    return str(scenario.get("name") or "scenario")
+
+
+OmegaConf.register_new_resolver("dcte.scenario_dir", _scenario_dir, replace=True)
 
 
 def _run_dir(resume, new: str) -> str:
@@ -101,6 +110,9 @@ def check_settings(cfg: DictConfig) -> None:
             what = "an integer" if kind is int else "a number"
             bound = "" if low is None else f" >= {low}"
             raise BadInput(f"{key} must be {what}{bound}, got {value!r}")
+    limit = cfg.get("time_limit_s")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float)) or limit <= 0):
+        raise BadInput(f"time_limit_s must be null or a number > 0, got {limit!r}")
     for key in ("progress_bar", "plot"):
         if not isinstance(cfg.get(key), bool):
             raise BadInput(f"{key} must be true or false, got {cfg.get(key)!r}")
@@ -138,14 +150,20 @@ def resume_config(cfg: DictConfig, run_dir: Path, task_overrides: list[str]) -> 
 def run(cfg: DictConfig, run_dir: Path) -> int:
     """One job: plan, execute, validate, write the outputs; returns the exit status."""
     check_settings(cfg)
+    hydra_config = HydraConfig.get()
+    choices, task_overrides = dict(hydra_config.runtime.choices), list(hydra_config.overrides.task)
     if cfg.resume:
         run_dir = Path(str(cfg.resume))
-        cfg = resume_config(cfg, run_dir, list(HydraConfig.get().overrides.task))
+        cfg = resume_config(cfg, run_dir, task_overrides)
+        # the run's label comes from its first invocation, whose overrides the config holds
+        first = OmegaConf.load(run_dir / ".hydra" / "hydra.yaml").hydra
+        choices, task_overrides = dict(first.runtime.choices), list(first.overrides.task)
     elif (run_dir / "result.json").exists():
         raise BadInput(f"{run_dir} already holds a run's result.json; choose another hydra.run.dir")
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
     started = time.perf_counter()
+    deadline = None if cfg.time_limit_s is None else Deadline.after(float(cfg.time_limit_s))
     scenario = _instantiate(cfg.scenario, "scenario")
     pipeline = _instantiate(cfg.pipeline, "pipeline")
     executor = _instantiate(cfg.tracker, "tracker")
@@ -157,23 +175,45 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         run_dir=run_dir,
         progress_bar=cfg.progress_bar,
         cache=StageCache(run_dir / CACHE_DIR),
+        deadline=deadline,
     )
-    print(f"dcte-run: {pipeline.name} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
+    variant = run_variant(pipeline.name, choices, task_overrides)
+    label = run_label(pipeline.name, variant)
+    print(f"dcte-run: {label} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
     finished: list[StageReport] = []
+
+    def record(result: PipelineResult, wall_time_s: float | None = None, **extra) -> dict:
+        """The run's ``result.json``; its wall time is up to now unless given."""
+        return result_record(
+            scenario,
+            pipeline.name,
+            int(cfg.seed),
+            result,
+            time.perf_counter() - started if wall_time_s is None else wall_time_s,
+            label=label,
+            variant=variant,
+            time_limit_s=cfg.time_limit_s,
+            **extra,
+        )
+
     try:
         result = pipeline.run(scenario, context, executor, stages=finished)
     except PlanningInputError as error:
+        # A refusal (e.g. too many joint actions) is recorded, so reports list it as refused.
+        refused = PipelineResult(False, None, finished, failure=f"refused: {error}")
+        write_result(run_dir, record(refused, refused=str(error)))
         raise BadInput(str(error)) from None
+    except TimeLimitReached as error:
+        result = PipelineResult(False, None, finished, failure=str(error))
+        write_result(run_dir, record(result, timed_out=True))
+        print(f"dcte-run: {error}; finished stages recorded in {run_dir / 'result.json'}", file=sys.stderr)
+        print_summary(scenario, result, time.perf_counter() - started)
+        return EXIT_FAILED
     except (KeyboardInterrupt, BrokenProcessPool):
         # Ctrl-C or SIGTERM: the finished stages' TensorBoard files and models are already on
         # disk; record what was done and say the run was interrupted.
         result = PipelineResult(False, None, finished, failure="interrupted")
-        write_result(
-            run_dir,
-            result_record(
-                scenario, pipeline.name, int(cfg.seed), result, time.perf_counter() - started, interrupted=True
-            ),
-        )
+        write_result(run_dir, record(result, interrupted=True))
         print(
             f"dcte-run: interrupted; finished stages recorded in {run_dir / 'result.json'}; "
             f"continue with: dcte-run resume={run_dir}",
@@ -183,24 +223,19 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     except Exception as error:
         # A crash is a failed run, not a missing one: success rates must count it.
         result = PipelineResult(False, None, finished, failure=f"internal error: {error!r}")
-        record = result_record(
-            scenario, pipeline.name, int(cfg.seed), result, time.perf_counter() - started, interrupted=False
-        )
-        write_result(run_dir, record | {"error": traceback.format_exc()})
+        write_result(run_dir, record(result, error=traceback.format_exc()))
         raise
     wall_time = time.perf_counter() - started
-    record = result_record(
-        scenario,
-        pipeline.name,
-        int(cfg.seed),
-        result,
-        wall_time,
-        optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
-        interrupted=False,
-        resumed=bool(cfg.resume),
-        agent=OmegaConf.to_container(cfg.agent),
+    write_result(
+        run_dir,
+        record(
+            result,
+            wall_time,
+            optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
+            resumed=bool(cfg.resume),
+            agent=OmegaConf.to_container(cfg.agent),
+        ),
     )
-    write_result(run_dir, record)
     if cfg.plot:
         status = "validated" if result.success else f"FAILED: {result.failure}"
         plot_plan(
@@ -209,7 +244,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             result.areas,
             run_dir / "plan.png",
             result.applied_events,
-            title=f"{scenario.name} - {pipeline.name}, seed {cfg.seed} ({status})",
+            title=f"{scenario.name} - {label}, seed {cfg.seed} ({status})",
         )
     print_summary(scenario, result, wall_time)
     return EXIT_SUCCESS if result.success else EXIT_FAILED

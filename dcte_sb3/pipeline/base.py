@@ -86,6 +86,7 @@ class Pipeline(ABC):
         # the next segment starts a fresh list, and the grid validator never sees physical contacts.
         collisions: list[str] = []
         while plan is not None:
+            context.check_deadline("execution")
             execution = executor(problem, plan, upcoming, offset)
             stages.append(execution.report)
             applied += execution.applied_events

@@ -91,6 +91,7 @@ class DCTEPipeline(Pipeline):
             if not conflicts:
                 return plan, None
             for cluster in clusters:
+                context.check_deadline(f"{prefix}stage3_round{round_number}")
                 replan = self._replan(problem, plan, cluster, conflicts, context, f"{prefix}stage3_round{round_number}")
                 stages.append(replan.report)
                 areas.append(replan.area)

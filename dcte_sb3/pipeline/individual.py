@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -17,6 +18,7 @@ import numpy as np
 import torch as th
 from omegaconf import DictConfig, OmegaConf
 
+from dcte_sb3.deadline import Deadline
 from dcte_sb3.envs import SingleRobotGridEnv
 from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
@@ -55,6 +57,14 @@ class _RobotJob:
     tb_log_name: str
     model_path: str | None
     progress_bar: bool
+    deadline: Deadline | None
+
+
+def _quiet_worker() -> None:
+    """Workers leave Ctrl-C to the run (it stops them) and end silently when it does: forked,
+    they would otherwise inherit its SIGTERM handler and print a traceback each."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
@@ -73,6 +83,7 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
         tb_log_name=job.tb_log_name,
         progress_bar=job.progress_bar,
         model_path=job.model_path,
+        deadline=job.deadline,
     )
     path = tuple(result.best.path()) if result.best is not None else None
     return job.robot, path, result.env_steps, result.wall_time_s
@@ -107,6 +118,7 @@ def learn_individual_paths(
                 tb_log_name=name,
                 model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
                 progress_bar=context.progress_bar and context.n_jobs == 1,
+                deadline=context.deadline,
             )
         )
     results = []
@@ -130,7 +142,9 @@ def learn_individual_paths(
     if context.n_jobs > 1 and len(jobs) > 1:
         # fork keeps start-up cheap (no re-import of torch); workers set one torch thread each.
         pool = ProcessPoolExecutor(
-            max_workers=min(context.n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork")
+            max_workers=min(context.n_jobs, len(jobs)),
+            mp_context=multiprocessing.get_context("fork"),
+            initializer=_quiet_worker,
         )
         try:
             # Each robot is recorded as it finishes, so an interruption keeps the finished ones.

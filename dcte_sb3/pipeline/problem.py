@@ -8,6 +8,7 @@ from pathlib import Path as FilePath
 import numpy as np
 from omegaconf import DictConfig
 
+from dcte_sb3.deadline import Deadline
 from dcte_sb3.pipeline.cache import StageCache
 from dcte_sb3.world.grid import Cell
 from dcte_sb3.world.scenario import DEFAULT_CELL_SIZE_M, Scenario
@@ -34,8 +35,9 @@ class PlanningProblem:
 
 @dataclass(frozen=True)
 class RunContext:
-    """What a run hands every stage: the agent config, seed, parallelism, where to write, and
-    the cache of finished stage outputs (``None``: compute everything)."""
+    """What a run hands every stage: the agent config, seed, parallelism, where to write, the
+    cache of finished stage outputs (``None``: compute everything), and the run's deadline
+    (``None``: no time limit), which stages check at their safe points."""
 
     agent: DictConfig
     seed: int = 0
@@ -43,6 +45,11 @@ class RunContext:
     run_dir: FilePath | None = None
     progress_bar: bool = False
     cache: StageCache | None = None
+    deadline: Deadline | None = None
+
+    def check_deadline(self, where: str) -> None:
+        if self.deadline is not None:
+            self.deadline.check(where)
 
     @property
     def tensorboard_dir(self) -> str | None:

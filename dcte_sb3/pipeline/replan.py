@@ -196,6 +196,7 @@ def replan_jointly(
             tb_log_name=name,
             progress_bar=context.progress_bar,
             model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+            deadline=context.deadline,
         )
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}

@@ -1,4 +1,4 @@
-"""Greedy-rollout evaluation and early stopping for path-learning agents."""
+"""Greedy-rollout evaluation and early stopping for path-learning agents, and the run's deadline."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
+from dcte_sb3.deadline import Deadline
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.world.grid import Cell
 
@@ -102,3 +103,15 @@ class GreedyPathCallback(BaseCallback):
             self.best = final
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps
+
+
+class StopAtDeadline(BaseCallback):
+    """Stops ``learn()`` at the first step past ``deadline``, so a long training cannot overrun
+    a run's time limit; :func:`train_on_grid` then raises :class:`TimeLimitReached`."""
+
+    def __init__(self, deadline: Deadline, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.deadline = deadline
+
+    def _on_step(self) -> bool:
+        return not self.deadline.passed()

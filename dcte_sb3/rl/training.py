@@ -7,10 +7,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 
+from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs.grid_world import GridWorldEnv
-from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout
+from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout, StopAtDeadline
 
 
 @dataclass(frozen=True)
@@ -37,19 +39,26 @@ def train_on_grid(
     tb_log_name: str = "run",
     progress_bar: bool = False,
     model_path: str | None = None,
+    deadline: Deadline | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
     Greedy rollouts on a separate copy every ``check_freq`` steps give the path; with
     ``patience`` set, training stops early once that path stops improving. ``model_path``, if
-    given, is where the trained model is saved (SB3's ``save``).
+    given, is where the trained model is saved (SB3's ``save``). Past ``deadline`` training
+    stops at the next step and :class:`TimeLimitReached` is raised, naming ``tb_log_name``.
     """
     start = time.perf_counter()
+    if deadline is not None:
+        deadline.check(tb_log_name)
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
     callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience)
-    model.learn(total_timesteps, callback=callback, tb_log_name=tb_log_name, progress_bar=progress_bar)
+    callbacks: list[BaseCallback] = [callback] if deadline is None else [callback, StopAtDeadline(deadline)]
+    model.learn(total_timesteps, callback=CallbackList(callbacks), tb_log_name=tb_log_name, progress_bar=progress_bar)
     vec_env.close()
+    if deadline is not None and deadline.passed():
+        raise TimeLimitReached(deadline.limit_s, tb_log_name)
     if model_path is not None:
         model.save(model_path)
     return TrainingResult(

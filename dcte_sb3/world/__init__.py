@@ -2,6 +2,7 @@
 
 from dcte_sb3.world.errors import ScenarioError
 from dcte_sb3.world.grid import ACTION_NAMES, MOVES, STOP, Cell, distance_map
+from dcte_sb3.world.random_grid import random_scenario
 from dcte_sb3.world.scenario import (
     ObstacleEvent,
     Robot,
@@ -25,5 +26,6 @@ __all__ = [
     "distance_map",
     "load_scenario",
     "make_scenario",
+    "random_scenario",
     "scenario_from_dict",
 ]

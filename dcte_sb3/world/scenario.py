@@ -3,6 +3,8 @@
 The YAML format (see ``conf/`` and the bundled files in ``dcte_sb3/world/scenarios/``)::
 
     name: paper3              # used in run directory names and reports
+    map_name: paper3          # optional: the map's name in reports (default: the map file's
+                              # stem, else the scenario's name)
     cell_size_m: 2.0          # metres per grid cell, for the physical tracker
     map: |                    # rows of equal length; '.' free, '@' or '#' obstacle
       ....
@@ -14,6 +16,10 @@ The YAML format (see ``conf/`` and the bundled files in ``dcte_sb3/world/scenari
 
 ``map_file: some.map`` may replace ``map`` (a MovingAI map, relative to the YAML file), and
 ``scen_file: some.scen`` with ``num_robots: K`` may replace ``robots`` (the first K agents).
+
+A robot may have its start equal to its goal, as MovingAI agents sometimes do: it is done at
+t = 0, its path is its one cell and its cost is 0 (a robot's cost is the step at which it last
+arrives at its goal), and it keeps its cell, so the others must pass around it or move it aside.
 """
 
 from __future__ import annotations
@@ -63,6 +69,13 @@ class Scenario:
     cell_size_m: float = DEFAULT_CELL_SIZE_M
     events: tuple[ObstacleEvent, ...] = ()
     source: str = field(default="<memory>")
+    map_name: str = ""
+    """The map's own name (a MovingAI map's file stem), which several scenarios can share;
+    the scenario's name when it has an inline map."""
+
+    def __post_init__(self) -> None:
+        if not self.map_name:
+            object.__setattr__(self, "map_name", self.name)
 
     @property
     def n_robots(self) -> int:
@@ -83,6 +96,7 @@ class Scenario:
         """The scenario in the YAML format (inline map and robots), e.g. for ``result.json``."""
         return {
             "name": self.name,
+            "map_name": self.map_name,
             "cell_size_m": self.cell_size_m,
             "map": self.map_rows(),
             "robots": [{"start": list(r.start), "goal": list(r.goal)} for r in self.robots],
@@ -117,6 +131,7 @@ def make_scenario(
     cell_size_m: float = DEFAULT_CELL_SIZE_M,
     events: Iterable[ObstacleEvent] = (),
     source: str = "<memory>",
+    map_name: str = "",
 ) -> Scenario:
     """Validate and build a :class:`Scenario`; raise :class:`ScenarioError` on any fault.
 
@@ -148,8 +163,6 @@ def make_scenario(
                 )
             if array[cell]:
                 raise ScenarioError(f"{source}: robot {number} {role} {list(cell)} is on an obstacle")
-        if robot.start == robot.goal:
-            raise ScenarioError(f"{source}: robot {number} start and goal are the same cell {list(robot.start)}")
     for role in ("start", "goal"):
         seen: dict[Cell, int] = {}
         for number, robot in enumerate(parsed, start=1):
@@ -175,7 +188,13 @@ def make_scenario(
             if cell in goals:
                 raise ScenarioError(f"{source}: event at t={event.t} blocks robot {goals[cell]} goal {list(cell)}")
     return Scenario(
-        name=str(name), grid=array, robots=parsed, cell_size_m=float(cell_size_m), events=checked_events, source=source
+        name=str(name),
+        grid=array,
+        robots=parsed,
+        cell_size_m=float(cell_size_m),
+        events=checked_events,
+        source=source,
+        map_name=str(map_name),
     )
 
 
@@ -187,8 +206,10 @@ def bundled_scenarios() -> list[str]:
 def load_scenario(path: str | Path, num_robots: int | None = None) -> Scenario:
     """Load a scenario from a bundled name (``paper3``), a YAML file, or a MovingAI ``.scen`` file.
 
-    :param path: a bundled scenario name (see :func:`bundled_scenarios`) or a file path.
-        A ``.scen`` file takes its map from the ``.map`` file it names, in its own folder.
+    :param path: a bundled scenario name (see :func:`bundled_scenarios`), a file path, or a path
+        inside the bundled scenarios folder (``movingai/room-32-32-4-even-1.scen``: the MovingAI
+        maps and scenario files shipped with the package). A ``.scen`` file takes its map from
+        the ``.map`` file it names, in its own folder.
     :param num_robots: for ``.scen`` files (and YAML files with ``scen_file``): how many of its
         agents to take, from the first; overrides the YAML's ``num_robots``.
     """
@@ -196,6 +217,8 @@ def load_scenario(path: str | Path, num_robots: int | None = None) -> Scenario:
     candidate = Path(text_path)
     if candidate.suffix == "" and text_path in bundled_scenarios():
         candidate = BUNDLED_DIR / f"{text_path}.yaml"
+    elif not candidate.exists() and not candidate.is_absolute() and (BUNDLED_DIR / candidate).is_file():
+        candidate = BUNDLED_DIR / candidate  # a bundled file, e.g. movingai/room-32-32-4-even-2.scen
     elif not candidate.exists() and candidate.suffix == "":
         raise ScenarioError(
             f"{text_path}: no such file, and not a bundled scenario (bundled: {', '.join(bundled_scenarios())})"
@@ -222,7 +245,7 @@ def _load_yaml(path: Path, num_robots: int | None) -> Scenario:
         raise ScenarioError(f"{source}: malformed YAML{where}: {getattr(error, 'problem', error)}") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: a scenario file must be a YAML mapping, got {type(data).__name__}")
-    known = {"name", "cell_size_m", "map", "map_file", "robots", "scen_file", "num_robots", "events"}
+    known = {"name", "map_name", "cell_size_m", "map", "map_file", "robots", "scen_file", "num_robots", "events"}
     unknown = sorted(set(map(str, data)) - known)
     if unknown:
         raise ScenarioError(f"{source}: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
@@ -232,9 +255,11 @@ def _load_yaml(path: Path, num_robots: int | None) -> Scenario:
         raise ScenarioError(f"{source}: give exactly one of 'map' and 'map_file'")
     if "map" in data:
         grid = _parse_yaml_map(data["map"], source)
+        map_name = str(name)
     else:
         map_path = path.parent / str(data["map_file"])
         grid = parse_map(read_text(map_path), str(map_path))
+        map_name = map_path.stem
 
     if ("robots" in data) == ("scen_file" in data):
         raise ScenarioError(f"{source}: give exactly one of 'robots' and 'scen_file'")
@@ -248,7 +273,15 @@ def _load_yaml(path: Path, num_robots: int | None) -> Scenario:
         robots = _scen_robots(scen_path, parse_scen(read_text(scen_path), str(scen_path)), count, grid)
 
     events = _parse_yaml_events(data.get("events") or [], source)
-    return make_scenario(grid, robots, name=name, cell_size_m=_cell_size(data, source), events=events, source=source)
+    return make_scenario(
+        grid,
+        robots,
+        name=name,
+        cell_size_m=_cell_size(data, source),
+        events=events,
+        source=source,
+        map_name=str(data.get("map_name") or map_name),
+    )
 
 
 def scenario_from_dict(data: object, source: str = "<memory>") -> Scenario:
@@ -262,6 +295,7 @@ def scenario_from_dict(data: object, source: str = "<memory>") -> Scenario:
         cell_size_m=_cell_size(data, source),
         events=_parse_yaml_events(data.get("events") or [], source),
         source=source,
+        map_name=str(data.get("map_name", "")),
     )
 
 
@@ -278,7 +312,8 @@ def _load_scen(path: Path, num_robots: int) -> Scenario:
         raise ScenarioError(f"{path}: the scenario has no agents")
     map_path = path.parent / agents[0].map_name
     grid = parse_map(read_text(map_path), str(map_path))
-    return make_scenario(grid, _scen_robots(path, agents, num_robots, grid), name=path.stem, source=str(path))
+    robots = _scen_robots(path, agents, num_robots, grid)
+    return make_scenario(grid, robots, name=path.stem, source=str(path), map_name=map_path.stem)
 
 
 def _scen_robots(path: Path, agents: list[MovingAIAgent], count: int, grid: np.ndarray) -> list[Robot]:
