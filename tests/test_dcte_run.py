@@ -168,10 +168,44 @@ def test_a_crashed_run_leaves_a_failed_result_and_its_traceback(tmp_path):
     assert "divmod" in (run_dir / "error.txt").read_text()
 
 
-def test_joint_dqn_over_too_many_robots_is_bad_input(tmp_path):
-    completed, _ = dcte_run(tmp_path, "pipeline=joint_dqn", "scenario=warehouse", timeout=120)
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ("scenario=warehouse", "n_jobs=2"),  # stage-1 trainings in worker processes
+        ("pipeline=joint_dqn", "agent.early_stopping.patience=null"),  # one long training here
+    ],
+    ids=["stage-1 workers", "joint DQN training"],
+)
+def test_a_run_past_its_time_limit_stops_in_time_and_says_so(tmp_path, overrides):
+    started = time.monotonic()
+    completed, run_dir = dcte_run(tmp_path, "time_limit_s=3", "plot=false", *overrides)
+    elapsed = time.monotonic() - started
+    assert completed.returncode == 1, completed.stderr
+    assert "time limit time_limit_s=3 reached" in completed.stderr and "Traceback" not in completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["success"] is False and result["timed_out"] is True and result["time_limit_s"] == 3
+    assert result["failure"].startswith("time limit time_limit_s=3 reached in ")
+    assert 3.0 <= result["wall_time_s"] < 4.5
+    assert elapsed < 20  # start-up and imports included
+
+
+def test_joint_dqn_over_too_many_robots_is_bad_input_and_recorded_as_refused(tmp_path):
+    completed, run_dir = dcte_run(tmp_path, "pipeline=joint_dqn", "scenario=warehouse", timeout=120)
     assert completed.returncode == 2
     assert "use pipeline=dcte" in completed.stderr and "Traceback" not in completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["success"] is False and "use pipeline=dcte" in result["refused"]
+
+
+def test_a_swapped_stage_is_labelled_as_a_variant(tmp_path):
+    completed, run_dir = dcte_run(
+        tmp_path, "pipeline/plan_individually=astar", "pipeline.replan.max_robots=2", "plot=false", timeout=120
+    )
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["pipeline"] == "dcte"
+    assert result["label"] == "dcte[plan_individually=astar,replan.max_robots=2]"
+    assert result["lower_bound"] == 27 and result["optimal_sum_of_costs"] == 28  # paper3: 3 x 9, one wait
 
 
 def test_an_earlier_run_is_never_overwritten(tmp_path):

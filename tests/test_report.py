@@ -169,3 +169,21 @@ def test_report_refuses_what_is_not_a_result(tmp_path, content, message):
 def test_report_on_an_empty_directory(tmp_path, capsys):
     assert report_main([str(tmp_path)]) == 2
     assert "no result.json" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_smoke_experiment_runs_end_to_end_as_a_ladder(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, "benchmarks/ladder.py", "smoke", "--counts", "2", "3", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert "found 6 runs of 6 launched" in completed.stdout
+    assert "| cbs | grid | 2 | 1 | 100% | 1 solved |" in completed.stdout
+    assert "| dcte | grid | 3 | 1 |" in completed.stdout and "| joint_dqn | grid | 3 | 1 |" in completed.stdout
+    for name in ("runs.csv", "success_rate.png", "runtime.png", "report.html"):
+        assert (tmp_path / "report" / name).is_file()
+    records = [json.loads(path.read_text()) for path in tmp_path.rglob("result.json")]
+    assert {r["time_limit_s"] for r in records} == {30} and all(r["lower_bound"] > 0 for r in records)

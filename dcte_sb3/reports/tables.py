@@ -90,7 +90,8 @@ def summarise(runs: list[RunRecord], by: str = "scenario") -> list[dict]:
     for row in rows:
         joint = cells.get((row["section"], row["robots"], row["executor"], "joint_dqn"))
         speedup = None
-        if row["pipeline"] == "dcte" and joint and joint["wall_time_median_s"] and row["wall_time_median_s"]:
+        # failures count at their time, as long as DCTE solved something at all
+        if row["pipeline"] == "dcte" and joint and row["success_rate"] > 0 and row["wall_time_median_s"]:
             speedup = joint["wall_time_median_s"] / row["wall_time_median_s"]
         row["joint_dqn_over_dcte_wall_time"] = speedup
     return rows
