@@ -1,6 +1,6 @@
 """Run an experiment preset (``conf/experiment/``) as a MAPF ladder, then ``dcte-report`` it.
 
-    python benchmarks/ladder.py movingai_room [--counts 4 8 16 32 64] [--out DIR] [overrides ...]
+    python benchmarks/ladder.py movingai_room [--counts 4 8 16 32 64] [--pipelines dcte cbs] [--out DIR] [overrides ...]
     python benchmarks/ladder.py random16      # a preset without --counts runs as one sweep
     python benchmarks/ladder.py smoke         # CI-sized
 
@@ -78,9 +78,10 @@ def main() -> int:
     parser.add_argument("preset", help="a file name in conf/experiment/, e.g. movingai_room")
     parser.add_argument("--counts", type=int, nargs="*", default=None, help="robot counts, climbed in order")
     parser.add_argument("--stop-below", type=float, default=0.5, help="success rate that ends a ladder")
+    parser.add_argument("--pipelines", nargs="+", default=None, help="pipeline choices (default: the preset's)")
     parser.add_argument("--out", type=Path, default=None, help="default: runs/benchmarks/<preset>")
     parser.add_argument("overrides", nargs="*", help="more Hydra overrides for every run")
-    args = parser.parse_args()
+    args = parser.parse_intermixed_args()
     if not (CONF_DIR / "experiment" / f"{args.preset}.yaml").is_file():
         available = ", ".join(sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")))
         print(f"ladder.py: no experiment preset {args.preset!r} (available: {available})", file=sys.stderr)
@@ -88,10 +89,11 @@ def main() -> int:
     out = args.out or Path("runs/benchmarks") / args.preset
     counts = args.counts if args.counts is not None else (LADDER_COUNTS if args.preset.startswith("movingai") else [])
     started = time.perf_counter()
+    pipelines = args.pipelines or preset_pipelines(args.preset)
     if not counts:
-        sweep(args.preset, out / "sweep", args.overrides)
+        sweep(args.preset, out / "sweep", [f"pipeline={','.join(pipelines)}", *args.overrides])
     else:
-        climbing = preset_pipelines(args.preset)
+        climbing = pipelines
         for count in counts:
             if not climbing:
                 break
