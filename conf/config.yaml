@@ -22,6 +22,9 @@ resume: null           # a run directory to continue, e.g. dcte-run resume=runs/
 hydra:
   job:
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [scenario.path, experiment, +experiment]
   run:
     dir: ${dcte.run_dir:${resume},runs/${dcte.scenario_dir:${scenario}}/${pipeline.name}/${now:%Y-%m-%d_%H-%M-%S-%f}_seed${seed}}
   # a resumed run keeps the original .hydra/ snapshot and writes its own under .hydra/resume/
@@ -32,4 +35,5 @@ hydra:
       _target_: dcte_sb3.cli.status.SweepExitStatus
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+    # the scenario by its name: a path's slashes would make nested directories
+    subdir: ${hydra.job.num}_${dcte.scenario_dir:${scenario}}_${hydra.job.override_dirname}

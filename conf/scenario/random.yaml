@@ -6,4 +6,4 @@ size: 16
 density: 0.15
 num_robots: 4
 instance: 0
-name: null
+name: random-${.size}-i${.instance}-n${.num_robots}   # the default name, spelled out for run directories
