@@ -28,8 +28,10 @@ def single(grid=None, start=(0, 0), goal=(0, 3), **options):
 
 
 # --- spaces and checkers ---------------------------------------------------------------------
-@pytest.mark.parametrize("observation", ["onehot", "relative", "window"])
-@pytest.mark.parametrize("time_feature", [False, True])
+@pytest.mark.parametrize(
+    ("observation", "time_feature"),
+    [(o, t) for o in ("onehot", "relative", "window") for t in (False, True)] + [("cell", False)],
+)
 def test_envs_pass_gymnasium_and_sb3_checkers(paper3, observation, time_feature):
     options = {"observation": observation, "time_feature": time_feature, "reward_shaping": True}
     for env in (paper3.single_robot_env(1, **options), paper3.joint_env([0, 2], **options)):
@@ -185,6 +187,51 @@ def test_robot_at_goal_stays_and_blocks():
     _, reward, terminated, _, info = env.step(joint(STOP, LEFT))
     _, reward, terminated, _, info = env.step(joint(STOP, UP))  # robot 2 into the parked robot 1
     assert reward == -2.0 and terminated
+
+
+def test_without_parking_a_robot_steps_off_its_goal_to_let_another_pass():
+    # a one-cell-wide corridor with a niche at (0, 1): robot 1 sits on its goal (1, 1) in robot
+    # 2's way; it steps into the niche, robot 2 passes, robot 1 comes back
+    grid = np.array([[1, 0, 1, 1], [0, 0, 0, 0]], dtype=bool)
+    env = JointActionGridEnv(grid, [(1, 1), (1, 0)], [(1, 1), (1, 3)], park_at_goal=False)
+    env.reset(seed=0)
+    assert env.at_goal.tolist() == [True, False]
+    _, reward, terminated, *_ = env.step(joint(UP, STOP))
+    assert reward == -1.0 and env.at_goal.tolist() == [False, False] and not terminated  # gave back its +1
+    env.step(joint(STOP, RIGHT))
+    env.step(joint(STOP, RIGHT))
+    _, reward, terminated, _, info = env.step(joint(DOWN, RIGHT))
+    assert reward == 2.0 and terminated and info["is_success"]
+    assert env.positions.tolist() == [[1, 1], [1, 3]]
+    # parked (the default), robot 1 cannot move, and robot 2 can never pass
+    parked = JointActionGridEnv(grid, [(1, 1), (1, 0)], [(1, 1), (1, 3)])
+    parked.reset(seed=0)
+    parked.step(joint(UP, STOP))
+    assert parked.positions.tolist()[0] == [1, 1]
+
+
+def test_leaving_and_coming_back_to_the_goal_pays_nothing():
+    env = JointActionGridEnv(np.zeros((2, 3), dtype=bool), [(0, 0), (1, 0)], [(0, 1), (1, 2)], park_at_goal=False)
+    env.reset(seed=0)
+    rewards = [env.step(joint(move, STOP))[1] for move in (RIGHT, RIGHT, LEFT, RIGHT, LEFT)]
+    assert rewards == [1.0, -1.0, 1.0, -1.0, 1.0] and sum(rewards) == 1.0  # the goal's +1, once
+
+
+def test_cell_observation_is_onehot_as_the_network_sees_it(paper3):
+    import torch as th
+    from stable_baselines3.common.preprocessing import preprocess_obs
+
+    for make in (lambda o: paper3.single_robot_env(1, observation=o), lambda o: paper3.joint_env([0, 2], observation=o)):
+        cell, onehot = make("cell"), make("onehot")
+        observations = [cell.reset(seed=0)[0]], [onehot.reset(seed=0)[0]]
+        for action in (1, 1, 3, 0):
+            observations[0].append(cell.step(action)[0])
+            observations[1].append(onehot.step(action)[0])
+        seen = preprocess_obs(th.as_tensor(np.array(observations[0])), cell.observation_space)
+        np.testing.assert_array_equal(seen.numpy(), np.array(observations[1]))
+    assert paper3.single_robot_env(0, observation="cell").observation_space == gym.spaces.Discrete(100)
+    with pytest.raises(ValueError, match="no time feature"):
+        paper3.single_robot_env(0, observation="cell", time_feature=True)
 
 
 def test_episode_ends_when_all_robots_arrive():

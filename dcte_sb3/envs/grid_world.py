@@ -59,6 +59,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         time_feature: bool = False,
         max_episode_steps: int | None = None,
         terminate_on_collision: bool = True,
+        park_at_goal: bool = True,
         reward_shaping: bool = False,
         shaping_gamma: float = 1.0,
         goal_reward: float = GOAL_REWARD,
@@ -101,6 +102,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
         self.max_episode_steps = int(max_episode_steps)
         self.terminate_on_collision = terminate_on_collision
+        self.park_at_goal = park_at_goal
         self.reward_shaping = reward_shaping
         self.shaping_gamma = shaping_gamma
         self.goal_reward = goal_reward
@@ -182,7 +184,8 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         if not 0 <= action < self.action_space.n:
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         old = self._positions
-        new = old + MOVES[self.robot_moves(action)] * ~self._at_goal[:, None]
+        moving = ~self._at_goal if self.park_at_goal else np.ones(self.n_robots, dtype=bool)
+        new = old + MOVES[self.robot_moves(action)] * moving[:, None]
 
         collided = self._walls[new[:, 0] + 1, new[:, 1] + 1]
         new[collided] = old[collided]
@@ -198,14 +201,19 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
                 break
             new[undo] = old[undo]
 
-        arrived = ~self._at_goal & (new == self.goals).all(axis=1)
+        on_goal = (new == self.goals).all(axis=1)
+        arrived = ~self._at_goal & on_goal
+        # Without parking a robot may leave its goal again; it then gives its goal reward back,
+        # so the goal reward of an episode is still paid once per robot and cannot be farmed.
+        left = self._at_goal & ~on_goal
         returned = (new == self.starts).all(axis=1) & (old != self.starts).any(axis=1)
         rewards = np.full(self.n_robots, self.move_reward)
         rewards[returned] = self.return_to_start_reward
         rewards[arrived] = self.goal_reward
+        rewards[left] = -self.goal_reward
         rewards[collided] = self.collision_reward
 
-        at_goal = self._at_goal | arrived
+        at_goal = self._at_goal | arrived if self.park_at_goal else on_goal
         terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
         reward = float(rewards.sum())
         if self.reward_shaping:

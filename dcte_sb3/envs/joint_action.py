@@ -9,9 +9,11 @@ rewards (paper)      summed over robots: +1 a robot reaching its goal; 0 a free 
                      -1 for each robot in a collision (obstacle, map edge, reserved cell,
                      another robot in the same cell or swapping cells with it); -1 a robot
                      stepping back onto its start
-dynamics             robots that reached their goal stay there and still occupy the cell; a
-                     colliding robot's move is undone
-termination          all robots at their goals, or any collision when ``terminate_on_collision``
+dynamics             robots that reached their goal stay there and still occupy the cell
+                     (with ``park_at_goal=False`` they may leave again, giving back their goal
+                     reward); a colliding robot's move is undone
+termination          all robots at their goals at once, or any collision when
+                     ``terminate_on_collision``
 truncation           after ``max_episode_steps`` (default 2 x longest shortest distance + 10)
 info                 ``positions``, ``collided`` (per robot), ``is_success`` (``env.at_goal``, ``env.t``)
 ===================  =========================================================================

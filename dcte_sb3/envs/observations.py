@@ -5,12 +5,17 @@ name           features per robot (stacked over robots, robot 1 first)
 =============  ==============================================================================
 ``relative``   paper-like: (goal - position) / (rows - 1, cols - 1), two values in [-1, 1]
 ``onehot``     a one-hot vector of the robot's cell, rows * cols values
+``cell``       the robot's cell index ``row * cols + col``: ``Discrete(rows * cols)`` for one
+               robot, ``MultiDiscrete`` for several. SB3 one-hot encodes such observations
+               before the network, so the network sees exactly ``onehot``'s input, while a
+               replay buffer stores one integer per robot instead of rows * cols floats (on a
+               64 x 64 map, 8 bytes instead of 16 KB per observation)
 ``window``     a (2r+1)^2 egocentric window in three channels (obstacles and the map edge, other
                robots, cells reserved at the next step) followed by the ``relative`` pair
 =============  ==============================================================================
 
-With ``time_feature=True`` every encoder appends one value, the elapsed fraction of the episode's
-step limit: space-time reservations make the right move depend on the clock.
+With ``time_feature=True`` every encoder but ``cell`` appends one value, the elapsed fraction of
+the episode's step limit: space-time reservations make the right move depend on the clock.
 """
 
 from __future__ import annotations
@@ -42,7 +47,8 @@ class GridLayout:
 
 
 class ObservationEncoder(ABC):
-    """Turns robot positions ``(n_robots, 2)`` and the absolute step ``t`` into a float32 vector."""
+    """Turns robot positions ``(n_robots, 2)`` and the absolute step ``t`` into an observation:
+    a float32 vector (``cell``: cell indices)."""
 
     def __init__(self, layout: GridLayout, time_feature: bool = False) -> None:
         self.layout = layout
@@ -103,6 +109,34 @@ class OneHotPositionEncoder(ObservationEncoder):
         return features
 
 
+class CellIndexEncoder(ObservationEncoder):
+    """Each robot's cell index: the compact form of :class:`OneHotPositionEncoder` (see the table)."""
+
+    def __init__(self, layout: GridLayout, time_feature: bool = False) -> None:
+        if time_feature:
+            raise ValueError("the cell observation is a cell index and has no time feature; use onehot")
+        self.layout = layout
+        self.time_feature = False
+        cells = int(layout.blocked.size)
+        if layout.n_robots == 1:
+            self.observation_space = spaces.Discrete(cells)
+        else:
+            self.observation_space = spaces.MultiDiscrete(np.full(layout.n_robots, cells))
+
+    def features_per_robot(self) -> int:
+        return 1
+
+    def bounds(self) -> tuple[float, float]:
+        return 0.0, float(self.layout.blocked.size - 1)
+
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return positions[:, :1] * self.layout.blocked.shape[1] + positions[:, 1:]
+
+    def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
+        index = positions[:, 0] * self.layout.blocked.shape[1] + positions[:, 1]
+        return np.int64(index[0]) if self.layout.n_robots == 1 else index.astype(np.int64)
+
+
 class LocalWindowEncoder(ObservationEncoder):
     """What a robot's sensors would see around it, plus where its goal lies.
 
@@ -150,6 +184,7 @@ class LocalWindowEncoder(ObservationEncoder):
 ENCODERS: dict[str, type[ObservationEncoder]] = {
     "relative": RelativeGoalEncoder,
     "onehot": OneHotPositionEncoder,
+    "cell": CellIndexEncoder,
     "window": LocalWindowEncoder,
 }
 

@@ -21,6 +21,10 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
 :param time_feature: append the elapsed fraction of the step limit to the observation.
 :param max_episode_steps: step limit of an episode.
 :param terminate_on_collision: end the episode at a collision; else the robot stays in place.
+:param park_at_goal: a robot that reaches its goal stays there (default, the paper). With
+    ``False`` it may leave again, to let another pass: leaving costs back its goal reward, and
+    the episode ends when every robot stands on its goal at once (for joint replanning, where a
+    robot parked on its goal can be the one that must step aside).
 :param reward_shaping: add potential-based shaping ``F = shaping_gamma * Phi(s') - Phi(s)`` with
     ``Phi = -(shortest-path distance to the goal)``, summed over robots; the goal has ``Phi = 0``
     and a crash keeps the potential of the cell where the robot stopped (a zero potential there
