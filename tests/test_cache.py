@@ -4,31 +4,24 @@ import functools
 
 import numpy as np
 
-from dcte_sb3.pipeline.cache import StageCache, cached, describe_callable, input_digest
+from dcte_sb3.pipeline.cache import StageCache, describe_callable, input_digest
 from dcte_sb3.pipeline.dcte import _decode_replan, _encode_replan
 from dcte_sb3.pipeline.plan import CollisionArea, StageReport
 from dcte_sb3.pipeline.replan import Replan, replan_jointly
 
 
-def test_cached_computes_once_and_then_reads_back(tmp_path):
+def test_an_entry_is_stored_atomically_and_read_back(tmp_path):
     cache = StageCache(tmp_path / "cache")
-    calls = []
-
-    def compute():
-        calls.append(1)
-        return {"path": [[0, 0], [0, 1]]}
-
-    first, hit_first = cached(cache, "stage1_robot1_x", compute, dict, dict)
-    second, hit_second = cached(cache, "stage1_robot1_x", compute, dict, dict)
-    assert first == second and (hit_first, hit_second) == (False, True) and len(calls) == 1
+    assert cache.load("stage1_robot1_x") is None
+    cache.store("stage1_robot1_x", {"path": [[0, 0], [0, 1]]})
+    assert cache.load("stage1_robot1_x") == {"path": [[0, 0], [0, 1]]}
     assert len(cache) == 1 and not list(cache.directory.glob("*.partial"))
 
 
-def test_a_damaged_entry_is_computed_again(tmp_path):
+def test_a_damaged_entry_counts_as_missing(tmp_path):
     cache = StageCache(tmp_path)
     (tmp_path / "key.json").write_text('{"half": ')
-    value, hit = cached(cache, "key", lambda: {"fresh": True}, dict, dict)
-    assert value == {"fresh": True} and not hit
+    assert cache.load("key") is None
 
 
 def test_the_input_digest_tells_inputs_apart_and_is_stable():

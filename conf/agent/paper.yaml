@@ -27,7 +27,8 @@ env:
 joint_env: {}                    # the joint env as the paper: collisions end episodes
 joint_model: {}                  # the same 10-neuron network for the joint DQN
 n_envs: 1
-single_robot_timesteps: 16000
+single_robot_timesteps: 16000    # paper: 16 000 training steps, for every robot
+single_robot_timesteps_per_step: 0
 joint_timesteps: 16000           # paper: 16 000 training steps for the joint replanning
 early_stopping:
   check_freq: 500

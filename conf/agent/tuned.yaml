@@ -21,7 +21,9 @@ model:
     alpha: 0.6
     beta0: 0.4
 env:
-  observation: onehot            # paper-like relative: 10 of 40 warehouse runs (benchmarks/)
+  # onehot's network input (paper-like relative: 10 of 40 warehouse runs, benchmarks/), stored
+  # as one cell index per observation: on 64 x 64 maps one-hot floats filled ~650 MB per buffer
+  observation: cell
   reward_shaping: true           # +1 per step closer, -1 per step away (see SingleRobotGridEnv)
   shaping_gamma: 1.0
 joint_env:                       # stage 3's joint env, over env above
@@ -29,11 +31,20 @@ joint_env:                       # stage 3's joint env, over env above
   # case this turned 0 of 3 seeds into 3 of 3.
   terminate_on_collision: false
   time_feature: true             # reservations make the right move depend on the clock
+  # Each robot sees its surroundings (walls, the other robot, reserved cells) and its goal's
+  # direction: on a dense-cluster pair with reservations (benchmarks/) one-hot cells failed
+  # 3 seeds of 3, the window solved all three.
+  observation: window
+  park_at_goal: false            # a robot parked on its goal may step aside to let another pass
 joint_model:                     # stage 3's model, over model above
+  gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
-    net_arch: [128]              # 5**k joint actions from k one-hot grids
+    net_arch: [128]
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
-single_robot_timesteps: 16000
+# Stage 1's budget per robot: 8,000 steps plus 1,000 per step of its shortest path (about twice
+# what the preset needs to a first solved path on MovingAI rooms; paper: 16,000 for every robot)
+single_robot_timesteps: 8000
+single_robot_timesteps_per_step: 1000
 joint_timesteps: 30000
 early_stopping:
   check_freq: 400                # greedy rollout every 400 env steps

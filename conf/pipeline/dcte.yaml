@@ -6,5 +6,6 @@ defaults:
 
 _target_: dcte_sb3.pipeline.dcte.DCTEPipeline
 name: dcte
-max_rounds: 5          # rounds of conflict detection -> joint replanning -> splicing
+max_rounds: 20         # rounds of conflict detection -> joint replanning -> splicing
+                       # (stage 3 takes a cluster pair by pair, so dense ones need rounds)
 max_event_replans: 5   # times new obstacles may send the robots back to stage 1

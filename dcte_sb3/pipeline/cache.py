@@ -16,14 +16,13 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from dcte_sb3.pipeline.plan import CollisionArea, StageReport, as_path
 from dcte_sb3.pipeline.plan import Path as CellPath
 
-T = TypeVar("T")
 CACHE_DIR = "cache"
 
 
@@ -66,24 +65,6 @@ def describe_callable(function: Callable) -> str:
     if isinstance(function, functools.partial):
         return f"{describe_callable(function.func)}{function.args!r}{sorted(function.keywords.items())!r}"
     return f"{getattr(function, '__module__', '')}.{getattr(function, '__qualname__', type(function).__name__)}"
-
-
-def cached(
-    cache: StageCache | None,
-    key: str,
-    compute: Callable[[], T],
-    encode: Callable[[T], dict],
-    decode: Callable[[dict], T],
-) -> tuple[T, bool]:
-    """``compute()``'s value, read from ``cache`` when present; returns (value, read from cache)."""
-    if cache is not None:
-        entry = cache.load(key)
-        if entry is not None:
-            return decode(entry), True
-    value = compute()
-    if cache is not None:
-        cache.store(key, encode(value))
-    return value, False
 
 
 def encode_report(report: StageReport) -> dict:

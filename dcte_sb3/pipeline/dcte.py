@@ -11,15 +11,15 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from omegaconf import OmegaConf
 
 from dcte_sb3.pipeline.base import Pipeline
 from dcte_sb3.pipeline.cache import (
-    cached,
     decode_area,
     decode_path,
     decode_report,
@@ -35,6 +35,7 @@ from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import Replan
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
+from dcte_sb3.pipeline.workers import run_jobs
 
 
 @dataclass
@@ -90,16 +91,22 @@ class DCTEPipeline(Pipeline):
             )
             if not conflicts:
                 return plan, None
-            for cluster in clusters:
-                context.check_deadline(f"{prefix}stage3_round{round_number}")
-                replan = self._replan(problem, plan, cluster, conflicts, context, f"{prefix}stage3_round{round_number}")
+            name = f"{prefix}stage3_round{round_number}"
+            context.check_deadline(name)
+            replans = self._replan_clusters(problem, plan, clusters, conflicts, context, name)
+            failed = []
+            for cluster, replan in zip(clusters, replans):
                 stages.append(replan.report)
                 areas.append(replan.area)
                 if replan.segments is None:
-                    robots_text = ", ".join(str(robot + 1) for robot in cluster)
-                    return None, f"stage 3 found no joint plan for robots {robots_text} in round {round_number}"
+                    failed.append(cluster)
+                    continue
                 area = replan.area
                 plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
+            if len(failed) == len(clusters):
+                # Nothing changed, so another round would pose the same problems again.
+                robots_text = "; ".join(", ".join(str(robot + 1) for robot in cluster) for cluster in failed)
+                return None, f"stage 3 found no joint plan for robots {robots_text} in round {round_number}"
             started = time.perf_counter()
             before = plan.sum_of_costs
             plan = remove_needless_waits(plan)
@@ -114,28 +121,64 @@ class DCTEPipeline(Pipeline):
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
         return plan, None
 
-    def _replan(
+    def _replan_clusters(
         self,
         problem: PlanningProblem,
         plan: Plan,
-        cluster: Sequence[int],
+        clusters: Sequence[Sequence[int]],
         conflicts: Sequence[Conflict],
         context: RunContext,
         round_name: str,
-    ) -> Replan:
-        """Stage 3 for one cluster, read from the run's cache when a resumed run has done it."""
+    ) -> list[Replan]:
+        """Stage 3 for every cluster of a round, in ``context.n_jobs`` workers.
 
-        def compute() -> Replan:
-            return self.replan(problem, plan, cluster, conflicts, context, round_name=round_name)
+        Every cluster replans against the round's plan, whatever the order or the number of
+        workers, so the result does not depend on ``n_jobs``; conflicts between the new
+        segments of two clusters are the next round's. Finished clusters are read from the
+        run's cache when a resumed run has done them.
+        """
+        jobs = [
+            _ClusterJob(index, self.replan, problem, plan, tuple(cluster), tuple(conflicts), round_name)
+            for index, cluster in enumerate(clusters)
+        ]
+        keys = [self._cache_key(job, context) for job in jobs]
+        replans: dict[int, Replan] = {}
+        for job, key in zip(jobs, keys):
+            entry = None if context.cache is None else context.cache.load(key)
+            if entry is not None:
+                replans[job.index] = _decode_replan(entry)
+        pending = [job for job in jobs if job.index not in replans]
+        # Workers write no cache (this process does, as results come in) and show no progress bars.
+        worker_context = replace(context, cache=None, progress_bar=context.progress_bar and context.n_jobs == 1)
 
-        if context.cache is None:
-            return compute()
+        def finished(job: _ClusterJob, replan: Replan) -> None:
+            replans[job.index] = replan
+            if context.cache is not None:
+                context.cache.store(keys[job.index], _encode_replan(replan))
+
+        run_jobs(functools.partial(_replan_cluster, worker_context), pending, context.n_jobs, finished)
+        return [replans[job.index] for job in jobs]
+
+    def _cache_key(self, job: _ClusterJob, context: RunContext) -> str:
         agent = OmegaConf.to_container(context.agent) if context.agent is not None else None
         settings = (describe_callable(self.replan), agent, context.seed)
-        digest = input_digest(problem.grid, plan.paths, tuple(cluster), *settings)
-        key = f"{round_name}_robots{'-'.join(str(robot + 1) for robot in cluster)}_{digest}"
-        replan, _ = cached(context.cache, key, compute, _encode_replan, _decode_replan)
-        return replan
+        digest = input_digest(job.problem.grid, job.plan.paths, job.cluster, *settings)
+        return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.cluster)}_{digest}"
+
+
+@dataclass(frozen=True)
+class _ClusterJob:
+    index: int
+    replan: Callable[..., Replan]
+    problem: PlanningProblem
+    plan: Plan
+    cluster: tuple[int, ...]
+    conflicts: tuple[Conflict, ...]
+    round_name: str
+
+
+def _replan_cluster(context: RunContext, job: _ClusterJob) -> Replan:
+    return job.replan(job.problem, job.plan, job.cluster, job.conflicts, context, round_name=job.round_name)
 
 
 def _encode_replan(replan: Replan) -> dict:

@@ -1,17 +1,14 @@
 """Stage 1 of DCTE: every robot plans its own path, ignoring the others (decentralized).
 
 ``learn_individual_paths`` trains one PERDQN per robot in :class:`SingleRobotGridEnv`, in
-``n_jobs`` worker processes with one torch thread each; the greedy rollout is the path.
+``n_jobs`` worker processes (:mod:`dcte_sb3.pipeline.workers`); the greedy rollout is the path.
 ``astar_individual_paths`` is the classical reference with the same interface.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import signal
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,9 +21,10 @@ from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.pipeline.workers import run_jobs
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
-from dcte_sb3.world.grid import Cell
+from dcte_sb3.world.grid import Cell, distance_map
 
 STAGE = "decentralized_planning"
 
@@ -45,11 +43,24 @@ def robot_seed(seed: int, robot: int) -> int:
     return int(np.random.SeedSequence([seed, robot]).generate_state(1)[0] % (2**31))
 
 
+def single_robot_budget(agent: DictConfig, shortest: int) -> int:
+    """A robot's training budget: ``single_robot_timesteps`` plus
+    ``single_robot_timesteps_per_step`` for each step of its shortest path.
+
+    Steps to a first solved greedy path grow with the path's length, not with the map: about
+    500 per step plus 2,000 for the tuned preset, on 32 x 32 and 64 x 64 MovingAI rooms alike
+    (benchmarks/README.md), so a fixed budget that suits short paths fails long ones.
+    """
+    per_step = agent.get("single_robot_timesteps_per_step") or 0
+    return int(agent.single_robot_timesteps) + int(per_step) * int(shortest)
+
+
 @dataclass(frozen=True)
 class _RobotJob:
     grid: np.ndarray
     start: Cell
     goal: Cell
+    shortest: int
     robot: int
     agent: DictConfig
     seed: int
@@ -60,13 +71,6 @@ class _RobotJob:
     deadline: Deadline | None
 
 
-def _quiet_worker() -> None:
-    """Workers leave Ctrl-C to the run (it stops them) and end silently when it does: forked,
-    they would otherwise inherit its SIGTERM handler and print a traceback each."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     th.set_num_threads(1)
     options = env_options(job.agent)
@@ -74,7 +78,7 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     result = train_on_grid(
         lambda: SingleRobotGridEnv(job.grid, job.start, job.goal, **options),
         model_factory(job.agent),
-        total_timesteps=int(job.agent.single_robot_timesteps),
+        total_timesteps=single_robot_budget(job.agent, job.shortest),
         n_envs=int(job.agent.n_envs),
         seed=job.seed,
         check_freq=int(early.check_freq),
@@ -111,6 +115,7 @@ def learn_individual_paths(
                 grid=problem.grid,
                 start=problem.starts[robot],
                 goal=problem.goals[robot],
+                shortest=int(distance_map(problem.grid, problem.goals[robot])[problem.starts[robot]]),
                 robot=robot,
                 agent=context.agent,
                 seed=robot_seed(context.seed, robot),
@@ -133,33 +138,13 @@ def learn_individual_paths(
                 resumed.append(job.robot + 1)
                 jobs.remove(job)
 
-    def finished(result: tuple[int, Path | None, int, float]) -> None:
+    def finished(job: _RobotJob, result: tuple[int, Path | None, int, float]) -> None:
         results.append(result)
         if cache is not None:
             robot, path, steps, seconds = result
             cache.store(keys[robot], {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds})
 
-    if context.n_jobs > 1 and len(jobs) > 1:
-        # fork keeps start-up cheap (no re-import of torch); workers set one torch thread each.
-        pool = ProcessPoolExecutor(
-            max_workers=min(context.n_jobs, len(jobs)),
-            mp_context=multiprocessing.get_context("fork"),
-            initializer=_quiet_worker,
-        )
-        try:
-            # Each robot is recorded as it finishes, so an interruption keeps the finished ones.
-            for future in as_completed([pool.submit(_learn_one, job) for job in jobs]):
-                finished(future.result())
-        except BaseException:
-            # Interrupted (or a worker died): stop the other trainings now rather than after them.
-            for child in multiprocessing.active_children():
-                child.terminate()
-            raise
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
-    else:
-        for job in jobs:
-            finished(_learn_one(job))
+    run_jobs(_learn_one, jobs, context.n_jobs, finished)
     env_steps = 0
     per_robot = {}
     for robot, path, steps, seconds in sorted(results, key=lambda result: result[0]):

@@ -4,14 +4,15 @@
 a :class:`JointActionGridEnv` cut out of the grid around the cluster's conflicts, from each
 robot's cell where the window starts to its cell where it ends, with the confirmed paths of all
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
-cells plus a safety margin), or both. When no joint plan is found the area grows and training is
-retried, a bounded number of times. ``replan_prioritized`` is the classical alternative
-(prioritized planning with space-time A*) with the same interface.
+cells plus a safety margin), or both. When no joint plan is found, training is retried with a
+new seed and then on a larger area, a bounded number of times. ``replan_prioritized`` is the
+classical alternative (prioritized planning with space-time A*) with the same interface.
 """
 
 from __future__ import annotations
 
 import time
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -124,6 +125,16 @@ def confirmed_obstacles(
     return static, reservations
 
 
+REFERENCE_AREA_CELLS = 25
+
+
+def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
+    """Training steps for ``area``'s robots: ``pair_timesteps`` for a pair in 5 x 5 cells,
+    times ``robots - 1``, times the area's cells over 25 (at least once)."""
+    rows, cols = area.shape
+    return int(round(pair_timesteps * (len(area.robots) - 1) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
+
+
 def replan_jointly(
     problem: PlanningProblem,
     plan: Plan,
@@ -134,6 +145,7 @@ def replan_jointly(
     margin: int = 2,
     growth: int = 1,
     max_attempts: int = 3,
+    seeds_per_area: int = 2,
     max_robots: int = 4,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
@@ -144,14 +156,20 @@ def replan_jointly(
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
-    :param growth: added to ``margin`` at each further attempt.
+    :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
     :param max_attempts: attempts before the cluster is reported as failed.
+    :param seeds_per_area: attempts, each with its own seed, on one area before it grows: a
+        larger area makes the learning problem harder, so a failed training is first retried
+        as it was, and the area grows only when that fails too.
     :param max_robots: most robots replanned jointly (``5**max_robots`` joint actions); of a
         larger cluster, the robots of its earliest conflicts (see :func:`earliest_robots`).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
+
+    The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
+    5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "cluster": [robot + 1 for robot in cluster], "attempts": []}
@@ -167,8 +185,10 @@ def replan_jointly(
     agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
     options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
     env_steps = 0
+    if seeds_per_area < 1:
+        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     for attempt in range(max_attempts):
-        area = collision_area(problem, plan, cluster, conflicts, margin + attempt * growth)
+        area = collision_area(problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth)
         static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin)
         window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
         starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
@@ -187,9 +207,10 @@ def replan_jointly(
                 JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
             ),
             model_factory(agent),
-            total_timesteps=int(agent.joint_timesteps),
+            total_timesteps=joint_budget(int(agent.joint_timesteps), area),
             n_envs=int(agent.n_envs),
-            seed=robot_seed(context.seed, 1000 + attempt + 10 * min(cluster)),
+            # its own seed per round, cluster and attempt: a retry is a new draw
+            seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
             check_freq=int(early.check_freq),
             patience=early.patience,
             tensorboard_log=context.tensorboard_dir,

@@ -1,0 +1,56 @@
+"""Independent stage work in worker processes: stage 1's robots, stage 3's clusters of a round.
+
+Workers are forked (cheap: torch is already imported) and run one torch thread each. Results
+come back as each job finishes, so an interrupted run keeps the finished ones; an interruption
+(Ctrl-C, SIGTERM, the run's time limit) or a dead worker stops the other jobs at once rather
+than after them. With ``n_jobs`` 1, or a single job, everything runs in this process.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import TypeVar
+
+import torch as th
+
+Job = TypeVar("Job")
+Result = TypeVar("Result")
+
+
+def _quiet_worker() -> None:
+    """Workers leave Ctrl-C to the run (it stops them) and end silently when it does: forked,
+    they would otherwise inherit its SIGTERM handler and print a traceback each."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    th.set_num_threads(1)
+
+
+def run_jobs(
+    function: Callable[[Job], Result],
+    jobs: Sequence[Job],
+    n_jobs: int,
+    finished: Callable[[Job, Result], None],
+) -> None:
+    """Call ``function(job)`` for every job, ``n_jobs`` at a time, and ``finished(job, result)``
+    in this process as each one ends (in completion order; callers sort if order matters).
+    ``function`` and the jobs must be picklable."""
+    if n_jobs <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            finished(job, function(job))
+        return
+    pool = ProcessPoolExecutor(
+        max_workers=min(n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork"), initializer=_quiet_worker
+    )
+    try:
+        futures = {pool.submit(function, job): job for job in jobs}
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
+    except BaseException:
+        for child in multiprocessing.active_children():
+            child.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
