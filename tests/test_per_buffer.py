@@ -4,7 +4,9 @@ import torch as th
 from gymnasium import spaces
 from scipy.stats import chisquare
 
-from dcte_sb3 import PrioritizedReplayBuffer
+from stable_baselines3.common.buffers import NStepReplayBuffer
+
+from dcte_sb3 import PrioritizedDictReplayBuffer, PrioritizedNStepReplayBuffer, PrioritizedReplayBuffer
 
 OBS = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
 ACT = spaces.Discrete(4)
@@ -149,7 +151,6 @@ def test_reset_clears_priorities():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"optimize_memory_usage": True}, "does not support optimize_memory_usage"),
         ({"alpha": -0.1}, "alpha"),
         ({"beta0": 1.5}, "beta0"),
         ({"epsilon": 0.0}, "epsilon"),
@@ -158,3 +159,72 @@ def test_reset_clears_priorities():
 def test_bad_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
         make_buffer(**kwargs)
+
+
+# --- SB3's memory-efficient layout ----------------------------------------------------------
+
+
+def fill_chain(buffer, steps):
+    """A trajectory whose next observation is the following observation (the layout's premise)."""
+    n = buffer.n_envs
+    for step in range(steps):
+        obs = np.full((n, 3), step, dtype=np.float32) / 100
+        buffer.add(obs, obs + 0.01, np.zeros(n), 10.0 * step + np.arange(n), np.zeros(n), [{} for _ in range(n)])
+
+
+def test_memory_efficient_layout_never_samples_the_slot_being_overwritten():
+    buffer = make_buffer(size=8, n_envs=2, optimize_memory_usage=True, handle_timeout_termination=False)
+    assert not hasattr(buffer, "next_observations")  # half the observation memory, as in SB3
+    fill_chain(buffer, 7)  # wraps: slot pos now holds the next observation of the newest step
+    assert buffer.full
+    broken = buffer.pos * 2 + np.arange(2)
+    np.testing.assert_array_equal(buffer.tree.priorities[broken], 0.0)
+    batch = buffer.sample(2000)
+    assert not np.isin(batch.indices, broken).any()
+    # every next observation is its own transition's: observation + 0.01
+    np.testing.assert_allclose(batch.next_observations.numpy(), batch.observations.numpy() + 0.01, atol=1e-6)
+
+
+# --- Dict observations ------------------------------------------------------------------------
+
+DICT_OBS = spaces.Dict({"cell": spaces.Discrete(16), "offset": spaces.Box(-1.0, 1.0, (2,), np.float32)})
+
+
+def test_dict_buffer_samples_by_priority_and_keeps_keys_aligned():
+    buffer = PrioritizedDictReplayBuffer(16, DICT_OBS, ACT, device="cpu", n_envs=2, alpha=1.0)
+    for step in range(4):
+        obs = {"cell": np.array([step, step + 8]), "offset": np.full((2, 2), step / 10, dtype=np.float32)}
+        following = {"cell": obs["cell"] + 1, "offset": obs["offset"]}
+        buffer.add(obs, following, np.array([0, 1]), 10.0 * step + np.arange(2), np.zeros(2), [{}, {}])
+    buffer.update_priorities(np.arange(8), np.array([0, 0, 0, 0, 0, 0, 5.0, 1.0]))  # step 3 preferred
+    batch = buffer.sample(500)
+    step, env = np.divmod(batch.indices, 2)
+    np.testing.assert_array_equal(batch.observations["cell"].numpy().ravel(), step + 8 * env)
+    np.testing.assert_array_equal(batch.next_observations["cell"].numpy().ravel(), step + 8 * env + 1)
+    np.testing.assert_allclose(batch.rewards.numpy().ravel(), 10.0 * step + env)
+    assert (step == 3).mean() > 0.95 and batch.weights.shape == (500, 1)
+    with pytest.raises(ValueError, match="needs a Dict observation space"):
+        PrioritizedDictReplayBuffer(16, OBS, ACT)
+
+
+# --- n-step returns -------------------------------------------------------------------------
+
+
+def test_n_step_samples_are_sb3s_n_step_transitions():
+    kwargs = dict(n_steps=3, gamma=0.5)
+    ours = PrioritizedNStepReplayBuffer(12, OBS, ACT, device="cpu", alpha=1.0, **kwargs)
+    theirs = NStepReplayBuffer(12, OBS, ACT, device="cpu", **kwargs)
+    for buffer in (ours, theirs):
+        for step in range(10):  # an episode ends at step 4, a time limit cuts one at step 7
+            obs = np.full((1, 3), step, dtype=np.float32) / 100
+            done = np.array([float(step in (4, 7))])
+            infos = [{"TimeLimit.truncated": step == 7}]
+            buffer.add(obs, obs + 0.01, np.array([step % 4]), np.array([float(step + 1)]), done, infos)
+    batch = ours.sample(400)
+    positions = batch.indices  # one env: the tree index is the slot
+    reference = theirs._get_samples(positions)
+    for field in ("observations", "actions", "next_observations", "dones", "rewards", "discounts"):
+        np.testing.assert_allclose(getattr(batch, field).numpy(), getattr(reference, field).numpy(), err_msg=field)
+    # e.g. slot 3: rewards 4 then 5, the episode ends at 4: return 4 + 0.5 * 5, no bootstrap
+    row = np.flatnonzero(positions == 3)[0]
+    assert batch.rewards[row].item() == pytest.approx(6.5) and batch.dones[row].item() == 1.0

@@ -1,5 +1,6 @@
 import csv
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
@@ -8,7 +9,13 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
-from dcte_sb3 import PERDQN, PrioritizedReplayBuffer, SingleRobotGridEnv
+from dcte_sb3 import (
+    PERDQN,
+    PrioritizedDictReplayBuffer,
+    PrioritizedNStepReplayBuffer,
+    PrioritizedReplayBuffer,
+    SingleRobotGridEnv,
+)
 
 GRID = np.zeros((5, 5), dtype=bool)
 GRID[1:4, 2] = True
@@ -37,7 +44,7 @@ def vec_env(n_envs=4, seed=0):
 
 def greedy_path_length(model, env):
     obs, _ = env.reset(seed=0)
-    for step in range(1, env.max_episode_steps + 1):
+    for step in range(1, env.unwrapped.max_episode_steps + 1):
         action, _ = model.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
@@ -111,9 +118,48 @@ def test_save_and_load_round_trip(tmp_path):
     loaded.learn(200, reset_num_timesteps=False)  # training continues from the loaded buffer
 
 
-def test_n_step_returns_are_refused():
-    with pytest.raises(ValueError, match="n_steps=1"):
-        PERDQN("MlpPolicy", vec_env(), n_steps=3, **HYPERPARAMETERS)
+class DictObservation(gym.ObservationWrapper):
+    """The grid env's cell index and goal offset as a Dict observation (MultiInputPolicy)."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        cells = env.unwrapped.grid.size
+        self.observation_space = gym.spaces.Dict(
+            {"cell": gym.spaces.Discrete(cells), "offset": gym.spaces.Box(-1.0, 1.0, (2,), np.float32)}
+        )
+
+    def observation(self, observation):
+        position = self.env.unwrapped.positions[0]
+        goal = self.env.unwrapped.goals[0]
+        return {"cell": int(observation), "offset": ((goal - position) / 4).astype(np.float32)}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "buffer_class"),
+    [
+        ({"n_steps": 3}, PrioritizedNStepReplayBuffer),
+        ({"optimize_memory_usage": True, "replay_buffer_kwargs": {"handle_timeout_termination": False}}, PrioritizedReplayBuffer),
+        ({"policy": "MultiInputPolicy"}, PrioritizedDictReplayBuffer),
+    ],
+    ids=["n-step", "optimize_memory_usage", "dict"],
+)
+def test_every_sb3_buffer_layout_gets_its_prioritized_twin_and_learns(kwargs, buffer_class):
+    kwargs = dict(kwargs)
+    policy = kwargs.pop("policy", "MlpPolicy")
+    wrap = DictObservation if policy == "MultiInputPolicy" else (lambda env: env)
+    env = make_vec_env(lambda: wrap(make_env(observation="cell", reward_shaping=True)), n_envs=8, seed=0)
+    model = PERDQN(policy, env, seed=0, **(HYPERPARAMETERS | {"gradient_steps": 4}), **kwargs)
+    assert type(model.replay_buffer) is buffer_class
+    if "n_steps" in kwargs:
+        assert model.replay_buffer.n_steps == 3 and model.replay_buffer.gamma == model.gamma
+    model.learn(8_000)
+    assert greedy_path_length(model, wrap(make_env(observation="cell"))) == 8
+
+
+def test_n_step_with_dict_observations_is_refused_as_in_sb3():
+    env = make_vec_env(lambda: DictObservation(make_env(observation="cell")), n_envs=2)
+    with pytest.raises(ValueError, match="not supported for Dict"):
+        PERDQN("MultiInputPolicy", env, n_steps=3, **HYPERPARAMETERS)
 
 
 # --- the prioritized loss, step by step ----------------------------------------------------

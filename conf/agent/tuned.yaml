@@ -41,9 +41,9 @@ joint_model:                     # stage 3's model, over model above
   policy_kwargs:
     net_arch: [128]
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
-# Stage 1's budget per robot: 8,000 steps plus 1,000 per step of its shortest path (about twice
-# what the preset needs to a first solved path on MovingAI rooms; paper: 16,000 for every robot)
-single_robot_timesteps: 8000
+# Stage 1's budget per robot: 16,000 steps plus 1,000 per step of its shortest path (1.5 to 4
+# times what the preset needed to a first solved path on MovingAI rooms; paper: 16,000 for all)
+single_robot_timesteps: 16000
 single_robot_timesteps_per_step: 1000
 joint_timesteps: 30000
 early_stopping:

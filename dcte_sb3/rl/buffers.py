@@ -5,6 +5,19 @@ Transition i is sampled with probability ``P(i) = p_i**alpha / sum_k p_k**alpha`
 priority seen so far, so it is replayed at least once soon. The bias this brings is corrected by
 importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_j w_j`` over the batch, with beta
 annealed from ``beta0`` to ``final_beta`` over the training budget (:meth:`anneal_beta`).
+
+Three buffers, one for each of SB3's DQN replay buffers, chosen by :class:`~dcte_sb3.PERDQN` the
+way SB3 chooses its own:
+
+==================================  ==========================================================
+:class:`PrioritizedReplayBuffer`      SB3's ``ReplayBuffer``, ``optimize_memory_usage`` included
+:class:`PrioritizedDictReplayBuffer`  SB3's ``DictReplayBuffer``, for ``Dict`` observations
+:class:`PrioritizedNStepReplayBuffer` SB3's ``NStepReplayBuffer``: n-step returns, whose TD
+                                      error (the n-step one) sets the priority
+==================================  ==========================================================
+
+Each keeps SB3's storage and adds one sum tree over every stored transition of every env,
+indexed ``pos * n_envs + env``.
 """
 
 from __future__ import annotations
@@ -14,7 +27,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import DictReplayBuffer, NStepReplayBuffer, ReplayBuffer
+from stable_baselines3.common.type_aliases import TensorDict
 from stable_baselines3.common.vec_env import VecNormalize
 
 from dcte_sb3.rl.sum_tree import SumTree
@@ -33,19 +47,152 @@ class PrioritizedReplayBufferSamples(NamedTuple):
     indices: np.ndarray
 
 
-class PrioritizedReplayBuffer(ReplayBuffer):
+class PrioritizedDictReplayBufferSamples(NamedTuple):
+    """SB3's ``DictReplayBufferSamples`` fields, then the IS weights and the transitions' indices."""
+
+    observations: TensorDict
+    actions: th.Tensor
+    next_observations: TensorDict
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor | None
+    weights: th.Tensor
+    indices: np.ndarray
+
+
+class PrioritizedSampling:
+    """The priority logic shared by the three buffers; they mix it in before their SB3 base.
+
+    :param alpha: How strongly priorities skew sampling (0 = uniform).
+    :param beta0: Initial importance-sampling exponent.
+    :param final_beta: Exponent reached at the end of training.
+    :param epsilon: Added to every absolute TD error so no transition gets zero priority.
+    """
+
+    buffer_size: int
+    n_envs: int
+    pos: int
+    full: bool
+
+    def _setup_priorities(self, alpha: float, beta0: float, final_beta: float, epsilon: float) -> None:
+        if alpha < 0:
+            raise ValueError(f"alpha must be non-negative, got {alpha}")
+        if not 0.0 <= beta0 <= 1.0 or not 0.0 <= final_beta <= 1.0:
+            raise ValueError(f"beta0 and final_beta must lie in [0, 1], got {beta0} and {final_beta}")
+        if epsilon <= 0:
+            raise ValueError(f"epsilon must be positive, got {epsilon}")
+        self.alpha = alpha
+        self.beta0 = beta0
+        self.final_beta = final_beta
+        self.beta = beta0
+        self.epsilon = epsilon
+        self.max_priority = 1.0
+        self.tree = SumTree(self.buffer_size * self.n_envs)
+
+    @property
+    def n_transitions(self) -> int:
+        """Number of transitions stored, over all envs."""
+        return (self.buffer_size if self.full else self.pos) * self.n_envs
+
+    @property
+    def mean_priority(self) -> float:
+        """Mean of the stored ``p_i ** alpha`` (0 when empty)."""
+        stored = self.n_transitions
+        return self.tree.total / stored if stored else 0.0
+
+    def reset(self) -> None:
+        super().reset()  # type: ignore[misc]
+        self.tree = SumTree(self.buffer_size * self.n_envs)
+        self.max_priority = 1.0
+
+    def _slot_indices(self, slot: int) -> np.ndarray:
+        return slot * self.n_envs + np.arange(self.n_envs, dtype=np.int64)
+
+    def add(self, *args: Any, **kwargs: Any) -> None:
+        slot = self.pos
+        super().add(*args, **kwargs)  # type: ignore[misc]
+        self.tree.write(self._slot_indices(slot), np.full(self.n_envs, self.max_priority**self.alpha))
+
+    def anneal_beta(self, progress: float) -> None:
+        """Set beta for training progress in [0, 1] (0 = start: ``beta0``, 1 = end: ``final_beta``)."""
+        progress = min(max(progress, 0.0), 1.0)
+        self.beta = self.beta0 + progress * (self.final_beta - self.beta0)
+
+    def _draw(self, batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Stratified proportional sampling: one draw from each of ``batch_size`` equal slices of
+        the total. Returns positions, env indices, the tree indices and the IS weights."""
+        if self.n_transitions == 0:
+            raise ValueError(f"cannot sample from an empty {type(self).__name__}")
+        total = self.tree.total
+        values = (np.arange(batch_size) + np.random.random(batch_size)) * (total / batch_size)
+        indices, priorities = self.tree.find(values)
+        weights = (self.n_transitions * (priorities / total)) ** -self.beta
+        weights /= weights.max()
+        positions, env_indices = np.divmod(indices, self.n_envs)
+        return positions, env_indices, indices, weights.astype(np.float32).reshape(-1, 1)
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray | th.Tensor) -> None:
+        """Set the priorities of the transitions ``indices`` (as sampled) from their new TD errors."""
+        if isinstance(td_errors, th.Tensor):
+            td_errors = td_errors.detach().cpu().numpy()
+        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)).ravel() + self.epsilon
+        largest = float(priorities.max(initial=0.0))
+        if not np.isfinite(largest):
+            raise ValueError("TD errors must be finite to become priorities")
+        self.max_priority = max(self.max_priority, largest)
+        # A transition sampled twice in one batch has one TD error, so the unchecked write is safe.
+        self.tree.write(np.asarray(indices, dtype=np.int64), priorities**self.alpha)
+
+    def _observations_at(
+        self, positions: np.ndarray, next_positions: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
+    ) -> tuple[Any, Any]:
+        """Observations at ``positions`` and next observations of the transitions at
+        ``next_positions`` (array storage; the Dict buffer overrides this)."""
+        if self.optimize_memory_usage:
+            next_obs = self.observations[(next_positions + 1) % self.buffer_size, env_indices]
+        else:
+            next_obs = self.next_observations[next_positions, env_indices]
+        return (
+            self.to_torch(self._normalize_obs(self.observations[positions, env_indices], env)),
+            self.to_torch(self._normalize_obs(next_obs, env)),
+        )
+
+    def _flat_samples(
+        self, positions: np.ndarray, env_indices: np.ndarray, next_positions: np.ndarray, env: VecNormalize | None
+    ) -> tuple[Any, th.Tensor, Any, th.Tensor, th.Tensor]:
+        """Observations, actions, next observations, dones and rewards of one-step transitions."""
+        observations, next_observations = self._observations_at(positions, next_positions, env_indices, env)
+        dones = self.dones[positions, env_indices] * (1 - self.timeouts[positions, env_indices])
+        rewards = self._normalize_reward(self.rewards[positions, env_indices].reshape(-1, 1), env)
+        return (
+            observations,
+            self.to_torch(self.actions[positions, env_indices]),
+            next_observations,
+            self.to_torch(dones.reshape(-1, 1)),
+            self.to_torch(rewards),
+        )
+
+
+class PrioritizedReplayBuffer(PrioritizedSampling, ReplayBuffer):
     """A :class:`~stable_baselines3.common.buffers.ReplayBuffer` that samples by priority.
 
-    One sum tree spans every stored transition of every env, indexed ``pos * n_envs + env``.
-    Pass it to DQN-style algorithms as ``replay_buffer_class``; :class:`~dcte_sb3.PERDQN` feeds
-    the TD errors back through :meth:`update_priorities` and anneals beta.
+    Pass it to DQN-style algorithms as ``replay_buffer_class``; :class:`~dcte_sb3.PERDQN` uses it
+    by default, feeds the TD errors back through :meth:`update_priorities` and anneals beta.
+
+    With ``optimize_memory_usage=True`` (SB3's layout, half the observation memory) a
+    transition's next observation is the following slot's observation. Adding at slot ``p``
+    writes slot ``p + 1``'s observation, which breaks the old transition still stored there: that
+    slot's priority is set to zero, so it is never sampled, until its own transition is added and
+    it gets a priority again. Since only the slot about to be written can be broken this way,
+    sampling can never return a stale next observation.
 
     :param buffer_size: Max number of transitions (over all envs), as in SB3.
     :param observation_space: Observation space
     :param action_space: Action space
     :param device: PyTorch device
     :param n_envs: Number of parallel environments
-    :param optimize_memory_usage: Not supported; must be False.
+    :param optimize_memory_usage: SB3's memory-efficient layout (see above); as in SB3 it needs
+        ``handle_timeout_termination=False``.
     :param handle_timeout_termination: Treat time-limit truncations as non-terminal, as in SB3.
     :param alpha: How strongly priorities skew sampling (0 = uniform).
     :param beta0: Initial importance-sampling exponent.
@@ -67,17 +214,56 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         final_beta: float = 1.0,
         epsilon: float = 1e-6,
     ) -> None:
-        if optimize_memory_usage:
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device=device,
+            n_envs=n_envs,
+            optimize_memory_usage=optimize_memory_usage,
+            handle_timeout_termination=handle_timeout_termination,
+        )
+        self._setup_priorities(alpha, beta0, final_beta, epsilon)
+
+    def add(self, *args: Any, **kwargs: Any) -> None:
+        super().add(*args, **kwargs)
+        if self.optimize_memory_usage:
+            # slot pos (the next to be written) now holds the new next observation, not its own
+            self.tree.write(self._slot_indices(self.pos), np.zeros(self.n_envs))
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedReplayBufferSamples:
+        positions, env_indices, indices, weights = self._draw(batch_size)
+        samples = self._flat_samples(positions, env_indices, positions, env)
+        return PrioritizedReplayBufferSamples(*samples, None, self.to_torch(weights), indices)
+
+
+class PrioritizedDictReplayBuffer(PrioritizedSampling, DictReplayBuffer):
+    """A :class:`~stable_baselines3.common.buffers.DictReplayBuffer` that samples by priority:
+    :class:`~dcte_sb3.PERDQN` picks it for ``Dict`` observation spaces (``MultiInputPolicy``),
+    as SB3 picks ``DictReplayBuffer``. The arguments are :class:`PrioritizedReplayBuffer`'s;
+    as in SB3, ``optimize_memory_usage`` is not supported."""
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Dict,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        alpha: float = 0.6,
+        beta0: float = 0.4,
+        final_beta: float = 1.0,
+        epsilon: float = 1e-6,
+    ) -> None:
+        if not isinstance(observation_space, spaces.Dict):
             raise ValueError(
-                "PrioritizedReplayBuffer does not support optimize_memory_usage=True: that layout "
-                "shares observation slots between transitions, which priorities cannot index"
+                f"PrioritizedDictReplayBuffer needs a Dict observation space, got {observation_space}; "
+                "use PrioritizedReplayBuffer"
             )
-        if alpha < 0:
-            raise ValueError(f"alpha must be non-negative, got {alpha}")
-        if not 0.0 <= beta0 <= 1.0 or not 0.0 <= final_beta <= 1.0:
-            raise ValueError(f"beta0 and final_beta must lie in [0, 1], got {beta0} and {final_beta}")
-        if epsilon <= 0:
-            raise ValueError(f"epsilon must be positive, got {epsilon}")
+        if optimize_memory_usage:
+            raise ValueError("PrioritizedDictReplayBuffer does not support optimize_memory_usage=True, as SB3's")
         super().__init__(
             buffer_size,
             observation_space,
@@ -87,83 +273,95 @@ class PrioritizedReplayBuffer(ReplayBuffer):
             optimize_memory_usage=False,
             handle_timeout_termination=handle_timeout_termination,
         )
-        self.alpha = alpha
-        self.beta0 = beta0
-        self.final_beta = final_beta
-        self.beta = beta0
-        self.epsilon = epsilon
-        self.max_priority = 1.0
-        self.tree = SumTree(self.buffer_size * self.n_envs)
+        self._setup_priorities(alpha, beta0, final_beta, epsilon)
 
-    @property
-    def n_transitions(self) -> int:
-        """Number of transitions stored, over all envs."""
-        return (self.buffer_size if self.full else self.pos) * self.n_envs
-
-    @property
-    def mean_priority(self) -> float:
-        """Mean of the stored ``p_i ** alpha`` (0 when empty)."""
-        stored = self.n_transitions
-        return self.tree.total / stored if stored else 0.0
-
-    def reset(self) -> None:
-        super().reset()
-        self.tree = SumTree(self.buffer_size * self.n_envs)
-        self.max_priority = 1.0
-
-    def add(
-        self,
-        obs: np.ndarray,
-        next_obs: np.ndarray,
-        action: np.ndarray,
-        reward: np.ndarray,
-        done: np.ndarray,
-        infos: list[dict[str, Any]],
-    ) -> None:
-        slot = self.pos
-        super().add(obs, next_obs, action, reward, done, infos)
-        indices = slot * self.n_envs + np.arange(self.n_envs, dtype=np.int64)
-        self.tree.write(indices, np.full(self.n_envs, self.max_priority**self.alpha))
-
-    def anneal_beta(self, progress: float) -> None:
-        """Set beta for training progress in [0, 1] (0 = start: ``beta0``, 1 = end: ``final_beta``)."""
-        progress = min(max(progress, 0.0), 1.0)
-        self.beta = self.beta0 + progress * (self.final_beta - self.beta0)
-
-    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedReplayBufferSamples:
-        """Stratified proportional sampling: one draw from each of ``batch_size`` equal slices of the total."""
-        if self.n_transitions == 0:
-            raise ValueError("cannot sample from an empty PrioritizedReplayBuffer")
-        total = self.tree.total
-        values = (np.arange(batch_size) + np.random.random(batch_size)) * (total / batch_size)
-        indices, priorities = self.tree.find(values)
-        probabilities = priorities / total
-        weights = (self.n_transitions * probabilities) ** -self.beta
-        weights /= weights.max()
-        positions, env_indices = np.divmod(indices, self.n_envs)
-
-        next_obs = self._normalize_obs(self.next_observations[positions, env_indices, :], env)
-        dones = self.dones[positions, env_indices] * (1 - self.timeouts[positions, env_indices])
-        rewards = self._normalize_reward(self.rewards[positions, env_indices].reshape(-1, 1), env)
-        return PrioritizedReplayBufferSamples(
-            observations=self.to_torch(self._normalize_obs(self.observations[positions, env_indices, :], env)),
-            actions=self.to_torch(self.actions[positions, env_indices, :]),
-            next_observations=self.to_torch(next_obs),
-            dones=self.to_torch(dones.reshape(-1, 1)),
-            rewards=self.to_torch(rewards),
-            discounts=None,
-            weights=self.to_torch(weights.astype(np.float32).reshape(-1, 1)),
-            indices=indices,
+    def _observations_at(
+        self, positions: np.ndarray, next_positions: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
+    ) -> tuple[TensorDict, TensorDict]:
+        observations = self._normalize_obs({k: v[positions, env_indices] for k, v in self.observations.items()}, env)
+        next_observations = self._normalize_obs(
+            {k: v[next_positions, env_indices] for k, v in self.next_observations.items()}, env
+        )
+        return (
+            {key: self.to_torch(value) for key, value in observations.items()},
+            {key: self.to_torch(value) for key, value in next_observations.items()},
         )
 
-    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray | th.Tensor) -> None:
-        """Set the priorities of the transitions ``indices`` (as sampled) from their new TD errors."""
-        if isinstance(td_errors, th.Tensor):
-            td_errors = td_errors.detach().cpu().numpy()
-        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)).ravel() + self.epsilon
-        largest = float(priorities.max(initial=0.0))
-        if not np.isfinite(largest):
-            raise ValueError("TD errors must be finite to become priorities")
-        self.max_priority = max(self.max_priority, largest)
-        # A transition sampled twice in one batch has one TD error, so the unchecked write is safe.
-        self.tree.write(np.asarray(indices, dtype=np.int64), priorities**self.alpha)
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedDictReplayBufferSamples:  # type: ignore[override]
+        positions, env_indices, indices, weights = self._draw(batch_size)
+        samples = self._flat_samples(positions, env_indices, positions, env)
+        return PrioritizedDictReplayBufferSamples(*samples, None, self.to_torch(weights), indices)
+
+
+class PrioritizedNStepReplayBuffer(PrioritizedSampling, NStepReplayBuffer):
+    """SB3's :class:`~stable_baselines3.common.buffers.NStepReplayBuffer` sampled by priority:
+    each sample is SB3's n-step transition from the sampled slot (its return over up to
+    ``n_steps`` rewards, cut at the first termination or truncation, the next observation and
+    done flag at its end, and ``discounts = gamma ** steps`` for the bootstrap), so ``n_steps``
+    means what it means in SB3 and the TD error that sets a priority is the n-step one.
+    :class:`~dcte_sb3.PERDQN` picks it for ``n_steps > 1``. The arguments are
+    :class:`PrioritizedReplayBuffer`'s plus SB3's ``n_steps`` and ``gamma``; as in SB3,
+    ``optimize_memory_usage`` is not supported."""
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        n_steps: int = 3,
+        gamma: float = 0.99,
+        alpha: float = 0.6,
+        beta0: float = 0.4,
+        final_beta: float = 1.0,
+        epsilon: float = 1e-6,
+    ) -> None:
+        if optimize_memory_usage:
+            raise ValueError("PrioritizedNStepReplayBuffer does not support optimize_memory_usage=True, as SB3's")
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be at least 1, got {n_steps}")
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device=device,
+            n_envs=n_envs,
+            handle_timeout_termination=handle_timeout_termination,
+            n_steps=n_steps,
+            gamma=gamma,
+        )
+        self._setup_priorities(alpha, beta0, final_beta, epsilon)
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedReplayBufferSamples:
+        positions, env_indices, indices, weights = self._draw(batch_size)
+        # As SB3: the slot before pos is the newest; treat it as truncated (if not done) while
+        # sampling, so that no n-step window runs on into the oldest transitions behind it.
+        newest = self.pos - 1
+        saved = self.timeouts[newest].copy()
+        self.timeouts[newest] = np.logical_or(saved, np.logical_not(self.dones[newest]))
+        try:
+            steps = (positions[:, None] + np.arange(self.n_steps)) % self.buffer_size
+            ended = np.logical_or(self.dones[steps, env_indices[:, None]], self.timeouts[steps, env_indices[:, None]])
+            last = np.where(ended.any(axis=1), ended.argmax(axis=1), self.n_steps - 1)
+            taken = np.arange(self.n_steps) <= last[:, None]
+            rewards = self._normalize_reward(self.rewards[steps, env_indices[:, None]], env)
+            returns = (rewards * self.gamma ** np.arange(self.n_steps, dtype=np.float32) * taken).sum(axis=1)
+            discounts = (self.gamma ** taken.sum(axis=1)).astype(np.float32).reshape(-1, 1)
+            ends = (positions + last) % self.buffer_size
+            observations, next_observations = self._observations_at(positions, ends, env_indices, env)
+            dones = self.dones[ends, env_indices] * (1.0 - self.timeouts[ends, env_indices])
+        finally:
+            self.timeouts[newest] = saved
+        return PrioritizedReplayBufferSamples(
+            observations=observations,
+            actions=self.to_torch(self.actions[positions, env_indices]),
+            next_observations=next_observations,
+            dones=self.to_torch(dones.astype(np.float32).reshape(-1, 1)),
+            rewards=self.to_torch(returns.astype(np.float32).reshape(-1, 1)),
+            discounts=self.to_torch(discounts),
+            weights=self.to_torch(weights),
+            indices=indices,
+        )

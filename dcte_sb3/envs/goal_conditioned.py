@@ -1,0 +1,103 @@
+"""One robot with a new start and goal at every reset: a map's goal-conditioned navigation task.
+
+===================  =========================================================================
+action space         ``Discrete(4)``: 0 up, 1 down, 2 left, 3 right (as ``SingleRobotGridEnv``)
+observation space    ``MultiDiscrete([cells, cells])``: the robot's cell index and its goal's
+                     (``row * cols + col``); SB3 one-hot encodes both, so the network sees the
+                     position and the goal as two one-hot maps
+task                 at each reset a start and a goal, distinct and drawn uniformly from the
+                     map's largest connected free area with the env's own random generator, or
+                     given as ``reset(options={"start": cell, "goal": cell})``
+rewards, dynamics    those of :class:`~dcte_sb3.envs.SingleRobotGridEnv` (the paper's, with the
+                     same shaping and reward options) for the episode's start and goal
+termination          at the goal, or at a collision when ``terminate_on_collision``
+truncation           after ``max_episode_steps``, by default 2 x the episode's shortest distance + 10
+===================  =========================================================================
+
+One policy trained here serves every robot on the map: its greedy rollout from a robot's start
+with the robot's goal is that robot's path (stage 1's ``learn_shared_policy_paths``).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.world.grid import UNREACHABLE, Cell, as_grid, distance_map
+from dcte_sb3.world.random_grid import largest_free_area
+
+#: Distance maps kept for recent goals (int32, so 16 KB each on a 64 x 64 map).
+DISTANCE_CACHE_SIZE = 1024
+
+
+class GoalConditionedGridEnv(GridWorldEnv):
+    """See the module docstring. Options are :class:`SingleRobotGridEnv`'s, but for the
+    observation (always cell and goal indices), reservations and ``start_time``."""
+
+    def __init__(self, grid: object, max_episode_steps: int | None = None, **options: Any) -> None:
+        array = as_grid(grid)
+        self.task_cells = np.argwhere(largest_free_area(array))
+        if len(self.task_cells) < 2:
+            raise ValueError("the map needs two connected free cells for a goal-conditioned task")
+        for key in ("observation", "observation_kwargs", "time_feature", "reservations", "start_time"):
+            if key in options:
+                raise ValueError(f"GoalConditionedGridEnv takes no {key} option")
+        first, last = (tuple(map(int, cell)) for cell in self.task_cells[[0, -1]])
+        super().__init__(array, [first], [last], observation="relative", max_episode_steps=max_episode_steps, **options)
+        self.action_space = spaces.Discrete(4)
+        self.observation_space = spaces.MultiDiscrete([array.size, array.size])
+        self._fixed_episode_steps = max_episode_steps
+        self._goal_distances: OrderedDict[Cell, np.ndarray] = OrderedDict()
+
+    def robot_moves(self, action: int) -> np.ndarray:
+        return np.array([action], dtype=np.int64)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        # Seed first: the task is drawn with the env's own generator.
+        super(GridWorldEnv, self).reset(seed=seed)
+        options = options or {}
+        if "start" in options or "goal" in options:
+            start, goal = self._given_task(options)
+        else:
+            picks = self.np_random.choice(len(self.task_cells), size=2, replace=False)
+            start, goal = (tuple(map(int, self.task_cells[i])) for i in picks)
+        distances = self._distances_to(goal)
+        if distances[start] == UNREACHABLE:
+            raise ValueError(f"goal {list(goal)} is unreachable from start {list(start)}")
+        self.starts = np.array([start], dtype=np.int64)
+        self.goals = np.array([goal], dtype=np.int64)
+        self._distances = distances[None].astype(np.int64)
+        if self._fixed_episode_steps is None:
+            self.max_episode_steps = 2 * int(distances[start]) + 10
+        return super().reset(seed=None)
+
+    def _given_task(self, options: dict[str, Any]) -> tuple[Cell, Cell]:
+        cells = []
+        for role in ("start", "goal"):
+            if role not in options:
+                raise ValueError("reset options need both 'start' and 'goal'")
+            cell = (int(options[role][0]), int(options[role][1]))
+            if not (0 <= cell[0] < self.grid.shape[0] and 0 <= cell[1] < self.grid.shape[1]) or self.grid[cell]:
+                raise ValueError(f"{role} {list(cell)} is not a free cell of the map")
+            cells.append(cell)
+        return cells[0], cells[1]
+
+    def _distances_to(self, goal: Cell) -> np.ndarray:
+        cached = self._goal_distances.get(goal)
+        if cached is None:
+            cached = distance_map(self.grid, goal).astype(np.int32)
+            self._goal_distances[goal] = cached
+            if len(self._goal_distances) > DISTANCE_CACHE_SIZE:
+                self._goal_distances.popitem(last=False)
+        else:
+            self._goal_distances.move_to_end(goal)
+        return cached
+
+    def _observation(self) -> np.ndarray:
+        cols = self.grid.shape[1]
+        position, goal = self._positions[0], self.goals[0]
+        return np.array([position[0] * cols + position[1], goal[0] * cols + goal[1]], dtype=np.int64)
