@@ -15,6 +15,7 @@ from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individua
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import RunContext
 from dcte_sb3.pipeline.replan import replan_jointly, replan_prioritized
+from dcte_sb3.pipeline.shared_policy import learn_shared_policy_paths
 from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ScenarioError, make_scenario
 
@@ -90,16 +91,29 @@ def test_every_reported_success_passes_the_validator(name, scenario):
 def _learned_context():
     agent = load_group_config("agent", "tuned")
     # small budgets: the property is about what is reported, not about how well it learns
-    agent.single_robot_timesteps = 3000
+    agent.single_robot_timesteps, agent.single_robot_timesteps_per_step = 3000, 0
     agent.joint_timesteps = 6000
     return RunContext(agent=agent, seed=0, n_jobs=1)
 
 
+LEARNED_STAGE_1 = {
+    "per_dqn": lambda cache: learn_individual_paths,
+    "shared_policy": lambda cache: functools.partial(
+        learn_shared_policy_paths,
+        timesteps=2000,
+        cache_dir=str(cache),
+        model={"policy": "MultiInputPolicy", "policy_kwargs": {"net_arch": [32]}, "buffer_size": 4000},
+    ),
+}
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("stage_1", LEARNED_STAGE_1)
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(scenario=scenarios(max_side=5, max_robots=3))
-def test_every_success_the_learned_dcte_stages_report_passes_the_validator(scenario):
-    pipeline = DCTEPipeline(learn_individual_paths, functools.partial(replan_jointly, max_attempts=1))
+def test_every_success_the_learned_dcte_stages_report_passes_the_validator(tmp_path_factory, stage_1, scenario):
+    plan_individually = LEARNED_STAGE_1[stage_1](tmp_path_factory.mktemp("policies"))
+    pipeline = DCTEPipeline(plan_individually, functools.partial(replan_jointly, max_attempts=1))
     result = pipeline.run(scenario, _learned_context())
     if result.success:
         assert independent_check(scenario, result.plan.paths)

@@ -1,5 +1,5 @@
-"""Gymnasium environments of the toolkit, registered as ``dcte/SingleRobotGrid-v0`` and
-``dcte/JointActionGrid-v0`` when :mod:`dcte_sb3` is imported."""
+"""Gymnasium environments of the toolkit, registered as ``dcte/SingleRobotGrid-v0``,
+``dcte/JointActionGrid-v0`` and ``dcte/GoalConditionedGrid-v0`` when :mod:`dcte_sb3` is imported."""
 
 from gymnasium.envs.registration import register, registry
 
@@ -9,6 +9,7 @@ from dcte_sb3.envs.codec import (
     encode_joint_action,
     encode_joint_actions,
 )
+from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.joint_action import JointActionGridEnv
 from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
@@ -18,6 +19,7 @@ from dcte_sb3.envs.single_robot import SingleRobotGridEnv
 ENV_IDS = {
     "dcte/SingleRobotGrid-v0": "dcte_sb3.envs.single_robot:SingleRobotGridEnv",
     "dcte/JointActionGrid-v0": "dcte_sb3.envs.joint_action:JointActionGridEnv",
+    "dcte/GoalConditionedGrid-v0": "dcte_sb3.envs.goal_conditioned:GoalConditionedGridEnv",
 }
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in registry:
@@ -27,6 +29,7 @@ for _env_id, _entry_point in ENV_IDS.items():
 __all__ = [
     "ENCODERS",
     "ENV_IDS",
+    "GoalConditionedGridEnv",
     "GridLayout",
     "GridWorldEnv",
     "JointActionGridEnv",

@@ -2,9 +2,15 @@
 
 ===================  =========================================================================
 action space         ``Discrete(4)``: 0 up, 1 down, 2 left, 3 right (as ``SingleRobotGridEnv``)
-observation space    ``MultiDiscrete([cells, cells])``: the robot's cell index and its goal's
-                     (``row * cols + col``); SB3 one-hot encodes both, so the network sees the
-                     position and the goal as two one-hot maps
+observation space    ``observation="local"`` (default): ``Dict`` of ``cell``, the robot's cell
+                     index (``Discrete``, one-hot encoded by SB3), ``goal_offset``, the goal
+                     minus the position over the map's size (``Box(2)``), and ``walls``, the
+                     obstacles and map edge in a (2r+1)^2 window around the robot
+                     (``MultiBinary``); ``observation="cells"``: ``MultiDiscrete([cells,
+                     cells])``, the robot's and the goal's cell index, both one-hot encoded
+                     by SB3. On room-32-32-4 after 300,000 steps the local form's greedy policy
+                     reached 65 of 100 random goals, the two one-hot cells 7 of 100 after 150,000
+                     (benchmarks/README.md)
 task                 at each reset a start and a goal, distinct and drawn uniformly from the
                      map's largest connected free area with the env's own random generator, or
                      given as ``reset(options={"start": cell, "goal": cell})``
@@ -35,21 +41,47 @@ DISTANCE_CACHE_SIZE = 1024
 
 
 class GoalConditionedGridEnv(GridWorldEnv):
-    """See the module docstring. Options are :class:`SingleRobotGridEnv`'s, but for the
-    observation (always cell and goal indices), reservations and ``start_time``."""
+    """See the module docstring. Options are :class:`SingleRobotGridEnv`'s but for the
+    observation (``local`` or ``cells``, with ``window_radius`` for ``local``), reservations
+    and ``start_time``."""
 
-    def __init__(self, grid: object, max_episode_steps: int | None = None, **options: Any) -> None:
+    def __init__(
+        self,
+        grid: object,
+        observation: str = "local",
+        window_radius: int = 2,
+        max_episode_steps: int | None = None,
+        **options: Any,
+    ) -> None:
         array = as_grid(grid)
+        if observation not in ("local", "cells"):
+            raise ValueError(f"observation must be 'local' or 'cells', got {observation!r}")
+        if window_radius < 1:
+            raise ValueError(f"window_radius must be at least 1, got {window_radius}")
         self.task_cells = np.argwhere(largest_free_area(array))
         if len(self.task_cells) < 2:
             raise ValueError("the map needs two connected free cells for a goal-conditioned task")
-        for key in ("observation", "observation_kwargs", "time_feature", "reservations", "start_time"):
+        for key in ("observation_kwargs", "time_feature", "reservations", "start_time"):
             if key in options:
                 raise ValueError(f"GoalConditionedGridEnv takes no {key} option")
         first, last = (tuple(map(int, cell)) for cell in self.task_cells[[0, -1]])
         super().__init__(array, [first], [last], observation="relative", max_episode_steps=max_episode_steps, **options)
         self.action_space = spaces.Discrete(4)
-        self.observation_space = spaces.MultiDiscrete([array.size, array.size])
+        self.observation_form = observation
+        self.window_radius = window_radius
+        self._padded_walls = np.pad(array, window_radius, constant_values=True).astype(np.int8)
+        self._scale = np.array([max(array.shape[0] - 1, 1), max(array.shape[1] - 1, 1)], dtype=np.float32)
+        if observation == "cells":
+            self.observation_space = spaces.MultiDiscrete([array.size, array.size])
+        else:
+            side = 2 * window_radius + 1
+            self.observation_space = spaces.Dict(
+                {
+                    "cell": spaces.Discrete(array.size),
+                    "goal_offset": spaces.Box(-1.0, 1.0, (2,), np.float32),
+                    "walls": spaces.MultiBinary(side * side),
+                }
+            )
         self._fixed_episode_steps = max_episode_steps
         self._goal_distances: OrderedDict[Cell, np.ndarray] = OrderedDict()
 
@@ -97,7 +129,15 @@ class GoalConditionedGridEnv(GridWorldEnv):
             self._goal_distances.move_to_end(goal)
         return cached
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self) -> np.ndarray | dict[str, np.ndarray]:
         cols = self.grid.shape[1]
         position, goal = self._positions[0], self.goals[0]
-        return np.array([position[0] * cols + position[1], goal[0] * cols + goal[1]], dtype=np.int64)
+        if self.observation_form == "cells":
+            return np.array([position[0] * cols + position[1], goal[0] * cols + goal[1]], dtype=np.int64)
+        side = 2 * self.window_radius + 1
+        walls = self._padded_walls[position[0] : position[0] + side, position[1] : position[1] + side]
+        return {
+            "cell": np.int64(position[0] * cols + position[1]),
+            "goal_offset": ((goal - position) / self._scale).astype(np.float32),
+            "walls": walls.ravel().copy(),
+        }

@@ -110,7 +110,7 @@ class Pipeline(ABC):
             for event in execution.applied_events:
                 grid[tuple(zip(*event.cells))] = True
             here = tuple(plan.position(robot, step) for robot in range(plan.n_robots))
-            problem = PlanningProblem(grid, here, problem.goals, problem.cell_size_m)
+            problem = PlanningProblem(grid, here, problem.goals, problem.cell_size_m, base_grid=problem.map_grid)
             remaining = Plan(tuple(path[step:] or (path[-1],) for path in plan.paths))
             affected = [r for r in range(remaining.n_robots) if any(problem.grid[c] for c in remaining.paths[r])]
             plan, failure = self.plan(problem, affected, remaining, context, stages, areas, f"event{replans}_stage1")

@@ -23,6 +23,13 @@ class PlanningProblem:
     starts: tuple[Cell, ...]
     goals: tuple[Cell, ...]
     cell_size_m: float = DEFAULT_CELL_SIZE_M
+    base_grid: np.ndarray | None = None
+    """The scenario's map before obstacle events (``None``: ``grid``), by which per-map
+    artifacts such as a shared stage-1 policy are found again after an event."""
+
+    @property
+    def map_grid(self) -> np.ndarray:
+        return self.grid if self.base_grid is None else self.base_grid
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> PlanningProblem:

@@ -34,9 +34,9 @@ class GreedyRollout:
         return [step[robot] for step in self.positions]
 
 
-def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv) -> GreedyRollout:
-    """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0)."""
-    obs, info = env.reset(seed=0)
+def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv, options: dict | None = None) -> GreedyRollout:
+    """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0 and ``options``)."""
+    obs, info = env.reset(seed=0, options=options)
     positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
     collided = False
     while True:

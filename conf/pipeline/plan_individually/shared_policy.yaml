@@ -1,0 +1,21 @@
+# Stage 1 by one goal-conditioned PERDQN per map, shared by all robots: trained once over random
+# start and goal pairs and kept in cache_dir, so later runs on the same map train nothing; a
+# robot whose greedy rollout fails trains on its own (dcte_sb3.pipeline.shared_policy).
+#   dcte-run pipeline/plan_individually=shared_policy
+_target_: dcte_sb3.pipeline.shared_policy.learn_shared_policy_paths
+_partial_: true
+timesteps: 300000          # on room-32-32-4: 65 of 100 random goals reached (benchmarks/)
+cache_dir: runs/shared_policies
+policy_seed: 0             # the policy's own seed: runs with any seed share it
+fallback: true             # robots the policy fails train on their own
+env:
+  observation: local       # cell index, goal offset and a 5 x 5 window of walls
+  window_radius: 2
+model:                     # over the agent's model
+  policy: MultiInputPolicy
+  buffer_size: 100000
+  batch_size: 64
+  learning_starts: 1000
+  target_update_interval: 500
+  policy_kwargs:
+    net_arch: [256, 256]
