@@ -199,12 +199,12 @@ def test_joint_dqn_over_too_many_robots_is_bad_input_and_recorded_as_refused(tmp
 
 def test_a_swapped_stage_is_labelled_as_a_variant(tmp_path):
     completed, run_dir = dcte_run(
-        tmp_path, "pipeline/plan_individually=astar", "pipeline.replan.max_robots=2", "plot=false", timeout=120
+        tmp_path, "pipeline/plan_individually=astar", "pipeline.max_robots=3", "plot=false", timeout=120
     )
     assert completed.returncode == 0, completed.stderr
     result = json.loads((run_dir / "result.json").read_text())
     assert result["pipeline"] == "dcte"
-    assert result["label"] == "dcte[plan_individually=astar,replan.max_robots=2]"
+    assert result["label"] == "dcte[max_robots=3,plan_individually=astar]"
     assert result["lower_bound"] == 27 and result["optimal_sum_of_costs"] == 28  # paper3: 3 x 9, one wait
 
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
+from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.dcte import DCTEPipeline
 from dcte_sb3.pipeline.execute import Execution, GridExecutor
 from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
@@ -11,7 +11,6 @@ from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
     collision_area,
     confirmed_obstacles,
-    earliest_robots,
     replan_jointly,
     replan_prioritized,
 )
@@ -80,22 +79,25 @@ def test_joint_dqn_replans_the_paper3_conflict(paper3, context):
     assert plan_faults(paper3, spliced) == []
 
 
-def test_a_large_cluster_is_replanned_from_its_earliest_conflicts():
+def test_a_large_cluster_splits_into_disjoint_groups_from_its_earliest_conflicts():
     conflicts = [
         Conflict("vertex", (2, 3), 7, ((1, 1),)),
         Conflict("vertex", (0, 1), 2, ((0, 0),)),
         Conflict("swap", (1, 2), 4, ((0, 1), (0, 2))),
+        Conflict("vertex", (4, 5), 9, ((3, 3),)),  # another cluster's
     ]
-    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=2) == (0, 1)
-    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=3) == (0, 1, 2)
-    assert earliest_robots((0, 1, 2, 3), conflicts, max_robots=4) == (0, 1, 2, 3)
+    cluster = (0, 1, 2, 3)
+    # pairs: (0, 1) first; (1, 2) waits, since 1 is taken; (2, 3) is a pair of its own
+    assert split_cluster(cluster, conflicts, max_robots=2) == [(0, 1), (2, 3)]
+    assert split_cluster(cluster, conflicts, max_robots=3) == [(0, 1, 2)]  # 2 joins (0, 1); 3 finds no room
+    assert split_cluster(cluster, conflicts, max_robots=4) == [(0, 1, 2, 3)]
+    with pytest.raises(ValueError, match="max_robots must be at least 2"):
+        split_cluster(cluster, conflicts, max_robots=1)
 
 
-def test_max_robots_below_two_is_refused_honestly(paper3, context):
-    problem, plan = astar_plan(paper3)
-    replan = replan_jointly(problem, plan, (0, 2), detect_conflicts(plan), context, max_robots=1)
-    assert replan.segments is None and not replan.report.success
-    assert "max_robots=1" in replan.report.details["reason"]
+def test_max_robots_below_two_is_refused():
+    with pytest.raises(ValueError, match="max_robots must be at least 2"):
+        DCTEPipeline(astar_individual_paths, replan_prioritized, max_robots=1)
 
 
 def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):

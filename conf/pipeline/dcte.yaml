@@ -7,5 +7,8 @@ defaults:
 _target_: dcte_sb3.pipeline.dcte.DCTEPipeline
 name: dcte
 max_rounds: 20         # rounds of conflict detection -> joint replanning -> splicing
-                       # (stage 3 takes a cluster pair by pair, so dense ones need rounds)
+# Robots replanned jointly at most: each round splits a cluster into disjoint groups of this
+# size from its conflicts in time order, replanned side by side. Pairs learn reliably where
+# four robots (625 joint actions) did not (benchmarks/); dense clusters then need rounds.
+max_robots: 2
 max_event_replans: 5   # times new obstacles may send the robots back to stage 1

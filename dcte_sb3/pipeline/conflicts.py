@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from dcte_sb3.pipeline.plan import Conflict, Plan
@@ -62,3 +64,33 @@ def cluster_conflicts(conflicts: list[Conflict]) -> list[tuple[int, ...]]:
     for robot in parent:
         clusters.setdefault(root(robot), []).append(robot)
     return sorted(tuple(sorted(members)) for members in clusters.values())
+
+
+def split_cluster(cluster: Sequence[int], conflicts: Sequence[Conflict], max_robots: int) -> list[tuple[int, ...]]:
+    """The groups of at most ``max_robots`` robots that replan a cluster jointly this round.
+
+    Conflicts are taken in time order: a conflict between two robots not yet grouped starts a
+    group, one between a grouped robot and a free one adds the free robot while its group has
+    room, and any other waits for a later round, when conflict detection runs again on the
+    spliced paths. Groups are disjoint, so they can replan side by side; robots outside a
+    group count as confirmed, with their current paths.
+    """
+    if max_robots < 2:
+        raise ValueError(f"max_robots must be at least 2 (a joint replanning needs two robots), got {max_robots}")
+    members = set(cluster)
+    group_of: dict[int, int] = {}
+    groups: list[list[int]] = []
+    for conflict in sorted(conflicts, key=lambda c: (c.t, c.robots)):
+        a, b = conflict.robots
+        if a not in members or b not in members:
+            continue
+        if a not in group_of and b not in group_of:
+            group_of[a] = group_of[b] = len(groups)
+            groups.append([a, b])
+        elif (a in group_of) != (b in group_of):
+            grouped, free = (a, b) if a in group_of else (b, a)
+            group = groups[group_of[grouped]]
+            if len(group) < max_robots:
+                group.append(free)
+                group_of[free] = group_of[grouped]
+    return [tuple(sorted(group)) for group in groups]

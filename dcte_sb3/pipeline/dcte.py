@@ -1,8 +1,10 @@
 """The DCTE pipeline end to end: stages 1 to 6 over swappable stage callables.
 
 1. ``plan_individually(problem, robots, context, round_name=...)`` -> :class:`IndividualPaths`
-2. :func:`detect_conflicts` and :func:`cluster_conflicts` (central, not swappable: they are exact)
-3. ``replan(problem, plan, cluster, conflicts, context, round_name=...)`` -> :class:`Replan`
+2. :func:`detect_conflicts`, :func:`cluster_conflicts` and :func:`split_cluster` (central, not
+   swappable: they are exact) into groups of at most ``max_robots`` robots
+3. ``replan(problem, plan, group, conflicts, context, round_name=...)`` -> :class:`Replan`, the
+   groups of a round side by side in ``n_jobs`` workers
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
@@ -29,7 +31,7 @@ from dcte_sb3.pipeline.cache import (
     encode_report,
     input_digest,
 )
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
+from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.individual import IndividualPaths
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
@@ -45,14 +47,22 @@ class DCTEPipeline(Pipeline):
     :param plan_individually: stage 1 callable (``learn_individual_paths`` or ``astar_individual_paths``).
     :param replan: stage 3 callable (``replan_jointly`` or ``replan_prioritized``).
     :param max_rounds: rounds of conflict detection and replanning before giving up.
+    :param max_robots: most robots replanned jointly (``5**max_robots`` joint actions): each
+        round splits every cluster into disjoint groups of at most this many robots from its
+        conflicts in time order (:func:`split_cluster`), which replan side by side.
     :param max_event_replans: times new obstacles may send the robots back to planning.
     """
 
     plan_individually: Callable[..., IndividualPaths]
     replan: Callable[..., Replan]
-    max_rounds: int = 5
+    max_rounds: int = 20
+    max_robots: int = 2
     max_event_replans: int = 5
     name: str = "dcte"
+
+    def __post_init__(self) -> None:
+        if self.max_robots < 2:
+            raise ValueError(f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}")
 
     def plan(
         self,
@@ -78,6 +88,7 @@ class DCTEPipeline(Pipeline):
             started = time.perf_counter()
             conflicts = detect_conflicts(plan)
             clusters = cluster_conflicts(conflicts)
+            groups = [group for cluster in clusters for group in split_cluster(cluster, conflicts, self.max_robots)]
             stages.append(
                 StageReport(
                     "conflict_detection",
@@ -86,6 +97,7 @@ class DCTEPipeline(Pipeline):
                         "round": round_number,
                         "conflicts": len(conflicts),
                         "clusters": [[robot + 1 for robot in cluster] for cluster in clusters],
+                        "groups": [[robot + 1 for robot in group] for group in groups],
                     },
                 )
             )
@@ -93,9 +105,9 @@ class DCTEPipeline(Pipeline):
                 return plan, None
             name = f"{prefix}stage3_round{round_number}"
             context.check_deadline(name)
-            replans = self._replan_clusters(problem, plan, clusters, conflicts, context, name)
+            replans = self._replan_clusters(problem, plan, groups, conflicts, context, name)
             failed = []
-            for cluster, replan in zip(clusters, replans):
+            for cluster, replan in zip(groups, replans):
                 stages.append(replan.report)
                 areas.append(replan.area)
                 if replan.segments is None:
@@ -103,7 +115,7 @@ class DCTEPipeline(Pipeline):
                     continue
                 area = replan.area
                 plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
-            if len(failed) == len(clusters):
+            if len(failed) == len(groups):
                 # Nothing changed, so another round would pose the same problems again.
                 robots_text = "; ".join(", ".join(str(robot + 1) for robot in cluster) for cluster in failed)
                 return None, f"stage 3 found no joint plan for robots {robots_text} in round {round_number}"

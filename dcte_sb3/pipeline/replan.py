@@ -79,24 +79,6 @@ def collision_area(
     )
 
 
-def earliest_robots(cluster: Sequence[int], conflicts: Sequence[Conflict], max_robots: int) -> tuple[int, ...]:
-    """At most ``max_robots`` robots of ``cluster``, taken conflict by conflict in time order.
-
-    A large cluster is replanned piece by piece: the robots of its earliest conflicts first, the
-    others keeping their paths as confirmed ones; the next round of conflict detection takes up
-    what is left.
-    """
-    if len(cluster) <= max_robots:
-        return tuple(sorted(cluster))
-    chosen: list[int] = []
-    for conflict in sorted(conflicts, key=lambda c: c.t):
-        new = [robot for robot in conflict.robots if robot in cluster and robot not in chosen]
-        if not set(conflict.robots) <= set(cluster) or len(chosen) + len(new) > max_robots:
-            continue
-        chosen += new
-    return tuple(sorted(chosen))
-
-
 def confirmed_obstacles(
     problem: PlanningProblem, plan: Plan, area: CollisionArea, confirmed_as: ConfirmedAs, safety_margin: int
 ) -> tuple[np.ndarray | None, SpaceTimeReservations | None]:
@@ -146,7 +128,6 @@ def replan_jointly(
     growth: int = 1,
     max_attempts: int = 3,
     seeds_per_area: int = 2,
-    max_robots: int = 4,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     env: dict[str, Any] | None = None,
@@ -161,8 +142,6 @@ def replan_jointly(
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows: a
         larger area makes the learning problem harder, so a failed training is first retried
         as it was, and the area grows only when that fails too.
-    :param max_robots: most robots replanned jointly (``5**max_robots`` joint actions); of a
-        larger cluster, the robots of its earliest conflicts (see :func:`earliest_robots`).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
@@ -172,15 +151,7 @@ def replan_jointly(
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
     start = time.perf_counter()
-    details: dict[str, Any] = {"planner": "joint_per_dqn", "cluster": [robot + 1 for robot in cluster], "attempts": []}
-    chosen = earliest_robots(cluster, conflicts, max_robots)
-    details["robots"] = [robot + 1 for robot in chosen]
-    if len(chosen) < 2:
-        details["reason"] = f"max_robots={max_robots} leaves no pair of robots to replan jointly"
-        area = collision_area(problem, plan, cluster, conflicts, margin)
-        return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, 0, False, details))
-    cluster = chosen
-
+    details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent = context.agent.copy()
     agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
     options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})

@@ -34,7 +34,7 @@ def run_variant(pipeline_name: str, choices: Mapping[str, str | None], task_over
 
     :param choices: Hydra's ``runtime.choices`` (``pipeline/replan: prioritized``, ``agent: paper``).
     :param task_overrides: the job's command-line overrides; ``pipeline.*`` and ``agent.*``
-        values count (``pipeline.replan.max_robots=2`` gives ``replan.max_robots=2``).
+        values count (``pipeline.replan.margin=3`` gives ``replan.margin=3``).
     """
     stage_defaults = _default_choices(CONF_DIR / "pipeline" / f"{pipeline_name}.yaml")
     variant: dict[str, str] = {}

@@ -1,14 +1,11 @@
-# Stage 3: the robots of a conflict cluster replan jointly with a joint-action PERDQN
-# (5 actions each) inside their collision area.
+# Stage 3: the robots of a group (pipeline.max_robots at most) replan jointly with a
+# joint-action PERDQN (5 actions each) inside their collision area.
 _target_: dcte_sb3.pipeline.replan.replan_jointly
 _partial_: true
 margin: 2                          # cells and steps around the conflicts on the first attempt
 growth: 1                          # added to the margin after seeds_per_area attempts
 max_attempts: 3
 seeds_per_area: 2                  # a failed training is retried with a new seed before the area grows
-# A larger cluster is replanned pair by pair, its earliest conflict first, over the rounds:
-# pairs learn reliably where four robots (625 joint actions) did not (benchmarks/).
-max_robots: 2
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 env: {}                            # joint-env options over the agent's env and joint_env
