@@ -6,23 +6,29 @@
    (no early stopping), reported as a ratio. Target: PER costs at most 15 % at batch 32.
 2. Steps to solve: env steps until the greedy rollout first reaches the goal (checked every
    100 steps), for every single robot of each scenario over ``--seeds`` seeds, with and without PER;
-   a run that never solves counts at its budget.
+   a run that never solves counts at its budget (the agent's stage-1 budget for the robot).
+3. Sum tree: microseconds per prioritized search of a batch of 32 (``SumTree.find``) on trees of
+   20,000 and 1,000,000 leaves, the median of 2,000 searches.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
 
+import numpy as np
 import torch as th
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.config import load_group_config
+from dcte_sb3.pipeline.individual import single_robot_budget
 from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.sum_tree import SumTree
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world import distance_map, load_scenario
 
@@ -45,18 +51,36 @@ def main() -> None:
     parser.add_argument("--agent", default="tuned")
     parser.add_argument("--scenarios", nargs="+", default=["paper3", "warehouse"])
     parser.add_argument("--throughput-steps", type=int, default=16_000)
-    parser.add_argument("--part", choices=["throughput", "solve", "all"], default="all")
+    parser.add_argument("--part", choices=["throughput", "solve", "sumtree", "all"], default="all")
     args = parser.parse_args()
     th.set_num_threads(1)
     agent = load_group_config("agent", args.agent)
     factories = {"PERDQN + PER": model_factory(agent), "DQN (uniform)": uniform_factory(agent)}
-    print(f"machine: {platform.machine()}, {th.get_num_threads()} torch thread, Python {platform.python_version()}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, 1 torch thread, Python {platform.python_version()}")
     print(f"agent: {args.agent}, n_envs {agent.n_envs}, batch {agent.model.batch_size}\n")
 
     if args.part in ("throughput", "all"):
         throughput(agent, factories, args.throughput_steps)
     if args.part in ("solve", "all"):
         steps_to_solve(agent, factories, args.scenarios, args.seeds)
+    if args.part in ("sumtree", "all"):
+        sum_tree_search()
+
+
+def sum_tree_search(batch: int = 32, repeats: int = 2000) -> None:
+    """Time one batch's prioritized search, as PrioritizedReplayBuffer.sample runs it."""
+    print("| leaves | us per search of a batch of 32 (median) |\n|---|---|")
+    rng = np.random.default_rng(0)
+    for leaves in (20_000, 1_000_000):
+        tree = SumTree(leaves)
+        tree.update(np.arange(leaves), rng.random(leaves))
+        times = []
+        for _ in range(repeats):
+            values = (np.arange(batch) + rng.random(batch)) * (tree.total / batch)
+            start = time.perf_counter()
+            tree.find(values)
+            times.append(time.perf_counter() - start)
+        print(f"| {leaves:,} | {1e6 * statistics.median(times):.0f} |")
 
 
 def throughput(agent, factories, total_timesteps: int, seeds: int = 4) -> None:
@@ -81,8 +105,7 @@ def throughput(agent, factories, total_timesteps: int, seeds: int = 4) -> None:
 
 
 def steps_to_solve(agent, factories, scenarios: list[str], seeds: int) -> None:
-    budget = agent.single_robot_timesteps
-    print(f"steps to solve (greedy rollout reaches the goal; budget {budget}):\n")
+    print("steps to solve (greedy rollout reaches the goal; budget: the agent's stage-1 budget):\n")
     print("| scenario | learner | solved | median steps | mean steps | optimal paths |\n|---|---|---|---|---|---|")
     for scenario_name in scenarios:
         scenario = load_scenario(scenario_name)
@@ -99,10 +122,10 @@ def solve_runs(scenario, agent, factory, seeds: int) -> tuple[list[int], int, in
     """Train every single robot of ``scenario`` for each seed until its greedy rollout first
     solves (checked every 100 steps). Returns the steps to solve (the budget for a run that
     never does), how many runs solved, and how many of those found a shortest path."""
-    budget = agent.single_robot_timesteps
     steps, solved, optimal = [], 0, 0
     for robot, spec in enumerate(scenario.robots):
         shortest = distance_map(scenario.grid, spec.goal)[spec.start]
+        budget = single_robot_budget(agent, shortest)
         for seed in range(seeds):
             result = train_on_grid(
                 lambda robot=robot: scenario.single_robot_env(robot, **env_options(agent)),

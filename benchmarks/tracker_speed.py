@@ -11,6 +11,7 @@ most of the cost.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 
@@ -26,12 +27,12 @@ def main() -> None:
     parser.add_argument("--scenarios", nargs="+", default=["paper3", "room", "warehouse"])
     parser.add_argument("--solver-iterations", type=int, nargs="+", default=[10, 5])
     args = parser.parse_args()
-    print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(
         "| scenario | robots | solver iterations | success | sim s | median wall s | median x real time "
-        "| max CTE m | min robot distance m |"
+        "| max CTE m | max RMS CTE m | min robot distance m | contacts |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.scenarios:
         scenario = load_scenario(name)
         plan = conflict_based_search(scenario.grid, scenario.starts, scenario.goals, 60).plan
@@ -44,10 +45,12 @@ def main() -> None:
             wall = statistics.median(r.wall_time_s for r in records)
             sim = records[0].sim_time_s
             cte = max(robot.max_cross_track_error_m for r in records for robot in r.robots)
+            rms = max(robot.rms_cross_track_error_m for r in records for robot in r.robots)
             distance = min(r.min_robot_distance_m for r in records if r.min_robot_distance_m is not None)
+            contacts = sum(r.robot_robot_contacts + r.robot_obstacle_contacts for r in records)
             print(
                 f"| {name} | {scenario.n_robots} | {iterations} | {sum(r.success for r in records)}/{len(records)} "
-                f"| {sim:.1f} | {wall:.2f} | {sim / wall:.1f} | {cte:.3f} | {distance:.2f} |"
+                f"| {sim:.1f} | {wall:.2f} | {sim / wall:.1f} | {cte:.3f} | {rms:.3f} | {distance:.2f} | {contacts} |"
             )
 
 

@@ -4,9 +4,9 @@ The tree is two levels deep and wide: leaves in groups of ``GROUP`` under one no
 holding the group's sum, and the root holding the total. A prefix-sum search takes the running
 sums of the group nodes (one ``cumsum``), picks each value's group with one ``searchsorted`` and
 its leaf with one ``cumsum`` over the chosen groups: a handful of numpy calls per batch, where a
-deeper tree costs several per level. On this project's 2-core machine a batch of 32 on 20 000
-leaves took 27 us here against 49 us with a 32-ary tree of three levels; the running sums make
-the search grow with capacity / GROUP (82 us at a million leaves), which SB3-sized buffers afford.
+deeper tree costs several per level. The running sums make the search grow with capacity /
+GROUP, which SB3-sized buffers afford (``python benchmarks/per_overhead.py --part sumtree``:
+about 25 us per batch of 32 on 20,000 leaves, 85 us on a million, on the project's machine).
 """
 
 from __future__ import annotations
