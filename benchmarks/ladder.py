@@ -98,7 +98,9 @@ def main() -> int:
             if not climbing:
                 break
             step = out / f"n{count}"
-            sweep(args.preset, step, [f"scenario.num_robots={count}", f"pipeline={','.join(climbing)}", *args.overrides])
+            sweep(
+                args.preset, step, [f"scenario.num_robots={count}", f"pipeline={','.join(climbing)}", *args.overrides]
+            )
             rates = success_by_pipeline(step)
             print("  " + ", ".join(f"{choice} {rate:.0%}" for choice, rate in rates.items()), flush=True)
             climbing = [choice for choice in climbing if rates.get(choice, 0.0) >= args.stop_below]

@@ -35,7 +35,10 @@ from dcte_sb3.world import load_scenario, random_scenario
 
 VARIANTS = {
     # the preset before the dense-cluster work: one-hot cells, parked robots frozen, 4 gradient steps
-    "onehot, parked": {"joint_env": {"observation": "onehot", "park_at_goal": True}, "joint_model": {"gradient_steps": 4}},
+    "onehot, parked": {
+        "joint_env": {"observation": "onehot", "park_at_goal": True},
+        "joint_model": {"gradient_steps": 4},
+    },
     "window, parked": {"joint_env": {"observation": "window", "park_at_goal": True}},
     "window (tuned)": {},
 }

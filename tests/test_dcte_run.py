@@ -220,7 +220,10 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
 @pytest.mark.parametrize(
     "override, message",
     [
-        ("scenario=nope", "Could not find 'scenario/nope'; Available options in 'scenario': corridor, movingai, paper3"),
+        (
+            "scenario=nope",
+            "Could not find 'scenario/nope'; Available options in 'scenario': corridor, movingai, paper3",
+        ),
         ("nokey=3", "Could not override 'nokey'"),
         ("seed=[", "no viable alternative at input '['"),
         ("+scenario.foo=1", "scenario: load_scenario() got an unexpected keyword argument 'foo'"),

@@ -221,7 +221,10 @@ def test_cell_observation_is_onehot_as_the_network_sees_it(paper3):
     import torch as th
     from stable_baselines3.common.preprocessing import preprocess_obs
 
-    for make in (lambda o: paper3.single_robot_env(1, observation=o), lambda o: paper3.joint_env([0, 2], observation=o)):
+    for make in (
+        lambda o: paper3.single_robot_env(1, observation=o),
+        lambda o: paper3.joint_env([0, 2], observation=o),
+    ):
         cell, onehot = make("cell"), make("onehot")
         observations = [cell.reset(seed=0)[0]], [onehot.reset(seed=0)[0]]
         for action in (1, 1, 3, 0):

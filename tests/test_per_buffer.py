@@ -3,7 +3,6 @@ import pytest
 import torch as th
 from gymnasium import spaces
 from scipy.stats import chisquare
-
 from stable_baselines3.common.buffers import NStepReplayBuffer
 
 from dcte_sb3 import PrioritizedDictReplayBuffer, PrioritizedNStepReplayBuffer, PrioritizedReplayBuffer

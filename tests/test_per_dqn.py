@@ -138,7 +138,10 @@ class DictObservation(gym.ObservationWrapper):
     ("kwargs", "buffer_class"),
     [
         ({"n_steps": 3}, PrioritizedNStepReplayBuffer),
-        ({"optimize_memory_usage": True, "replay_buffer_kwargs": {"handle_timeout_termination": False}}, PrioritizedReplayBuffer),
+        (
+            {"optimize_memory_usage": True, "replay_buffer_kwargs": {"handle_timeout_termination": False}},
+            PrioritizedReplayBuffer,
+        ),
         ({"policy": "MultiInputPolicy"}, PrioritizedDictReplayBuffer),
     ],
     ids=["n-step", "optimize_memory_usage", "dict"],
@@ -217,7 +220,11 @@ def test_written_back_priorities_are_the_batchs_own_td_errors():
 
 def test_beta_reaches_final_beta_at_the_end_of_the_budget():
     model = PERDQN(
-        "MlpPolicy", vec_env(n_envs=2), seed=0, replay_buffer_kwargs={"beta0": 0.4, "final_beta": 0.9}, **HYPERPARAMETERS
+        "MlpPolicy",
+        vec_env(n_envs=2),
+        seed=0,
+        replay_buffer_kwargs={"beta0": 0.4, "final_beta": 0.9},
+        **HYPERPARAMETERS,
     )
     model.learn(1_000)
     assert model.replay_buffer.beta == pytest.approx(0.9)

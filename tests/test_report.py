@@ -19,7 +19,11 @@ def fake_result(directory, pipeline, seed, success, cost, seconds, steps, optimu
     directory.mkdir(parents=True)
     record = {
         "stages": extra.pop("stages", []),
-        "scenario": {"name": extra.pop("scenario", "paper3"), "map_name": extra.pop("map", None), "robots": [{}] * robots},
+        "scenario": {
+            "name": extra.pop("scenario", "paper3"),
+            "map_name": extra.pop("map", None),
+            "robots": [{}] * robots,
+        },
         "pipeline": pipeline,
         "seed": seed,
         "success": success,
@@ -60,7 +64,11 @@ def test_rows_give_rates_ratios_shares_at_the_optimum_and_speedups(tmp_path):
 def test_tracked_runs_stay_apart_and_their_contacts_count_over_every_segment(tmp_path):
     def tracked(*contacts):
         return [
-            {"name": "execution", "executor": "pybullet", "track": {"robot_robot_contacts": c, "robot_obstacle_contacts": 0}}
+            {
+                "name": "execution",
+                "executor": "pybullet",
+                "track": {"robot_robot_contacts": c, "robot_obstacle_contacts": 0},
+            }
             for c in contacts
         ]
 
@@ -100,7 +108,10 @@ def test_every_way_a_run_ends_is_counted_and_a_crash_without_result_is_not_lost(
     (crashed / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
     multirun = {
         "hydra": {
-            "sweeper": {"_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper", "params": {"seed": "0,1,2"}},
+            "sweeper": {
+                "_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper",
+                "params": {"seed": "0,1,2"},
+            },
             "overrides": {"task": ["pipeline=dcte,joint_dqn"]},
         }
     }

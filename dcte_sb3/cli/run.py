@@ -41,17 +41,18 @@ from dcte_sb3.cli.status import (
     exit_codes,
     quiet_on_broken_pipe,
 )
-from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
 from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.world import ScenarioError
+
 
 def _scenario_dir(scenario: DictConfig) -> str:
     """A run directory name for the scenario config: its file's stem, or its name."""

@@ -62,7 +62,9 @@ class DCTEPipeline(Pipeline):
 
     def __post_init__(self) -> None:
         if self.max_robots < 2:
-            raise ValueError(f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}")
+            raise ValueError(
+                f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}"
+            )
 
     def plan(
         self,

@@ -73,7 +73,9 @@ class PERDQN(DQN):
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             with th.no_grad():
                 next_q_values, _ = self.q_net_target(replay_data.next_observations).max(dim=1)
-                target_q_values = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values.reshape(-1, 1)
+                target_q_values = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values.reshape(
+                    -1, 1
+                )
             current_q_values = th.gather(self.q_net(replay_data.observations), dim=1, index=replay_data.actions.long())
             elementwise = F.smooth_l1_loss(current_q_values, target_q_values, reduction="none")
             loss = (replay_data.weights * elementwise).mean()
