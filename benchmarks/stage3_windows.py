@@ -18,19 +18,18 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from collections import deque
 
 import numpy as np
 import torch as th
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.envs import JointActionGridEnv
+from dcte_sb3.envs.search import shortest_solution
 from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.individual import astar_individual_paths
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, confirmed_obstacles, replan_jointly
-from dcte_sb3.rl.agent import env_options
+from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env
+from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.world import load_scenario, random_scenario
 
 VARIANTS = {
@@ -64,33 +63,12 @@ def first_round_groups(scenario) -> list[tuple[PlanningProblem, Plan, tuple[int,
     return [(problem, plan, group) for group in groups]
 
 
-def shortest_joint_plan(problem, plan, group, options) -> int | None:
-    """Fewest steps to a joint plan in the window's joint env, by breadth-first search."""
-    conflicts = detect_conflicts(plan)
-    area = collision_area(problem, plan, group, conflicts, margin=2)
-    static, reservations = confirmed_obstacles(problem, plan, area, "reservations", 0)
-    window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
-    starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
-    goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
-    env = JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
-    env.reset(seed=0)
-    start = (tuple(map(tuple, env.positions)), tuple(env.at_goal.tolist()), 0)
-    frontier, seen = deque([start]), {start}
-    while frontier:
-        positions, at_goal, steps = frontier.popleft()
-        if steps >= env.max_episode_steps:
-            continue
-        for action in range(env.action_space.n):
-            env._positions, env._at_goal = np.array(positions), np.array(at_goal)
-            env._t, env._elapsed = env.start_time + steps, steps
-            _, _, terminated, _, info = env.step(action)
-            if info["is_success"] and not np.any(info["collided"]):
-                return steps + 1
-            state = (tuple(map(tuple, env.positions)), tuple(env.at_goal.tolist()), steps + 1)
-            if not np.any(info["collided"]) and state not in seen:
-                seen.add(state)
-                frontier.append(state)
-    return None
+def shortest_joint_plan(problem, plan, group) -> int | None:
+    """Fewest steps to a joint plan in the window's joint env of the tuned preset."""
+    area = collision_area(problem, plan, group, detect_conflicts(plan), margin=2)
+    _, options = joint_agent(load_group_config("agent", "tuned"))
+    solution = shortest_solution(window_env(problem, plan, area, options))
+    return None if solution is None else len(solution)
 
 
 def main() -> None:
@@ -130,8 +108,7 @@ def main() -> None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""
             cells.append(f"{len(solved)}/{args.seeds}{steps}")
-        options = env_options(load_group_config("agent", "tuned")) | dict(load_group_config("agent", "tuned").joint_env)
-        shortest = shortest_joint_plan(problem, plan, group, options)
+        shortest = shortest_joint_plan(problem, plan, group)
         print(f"| {name} | {shortest if shortest is not None else 'none'} | {' | '.join(cells)} |", flush=True)
 
 

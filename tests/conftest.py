@@ -1,7 +1,12 @@
 import numpy as np
 import pytest
+import torch as th
 
 from dcte_sb3.world import load_scenario
+
+# One torch thread, as dcte-run and its workers use: tiny networks gain nothing from more, and on
+# a 2-core machine extra threads only fight the subprocesses some tests start.
+th.set_num_threads(1)
 
 
 @pytest.fixture

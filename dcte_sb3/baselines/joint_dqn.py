@@ -10,13 +10,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from omegaconf import OmegaConf
-
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.pipeline.base import Pipeline, PlanningInputError
 from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import Plan, StageReport
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.agent import joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
 
 
@@ -40,9 +38,7 @@ class JointDQNPipeline(Pipeline):
                 f"actions only for the robots of a collision area"
             )
         started = time.perf_counter()
-        agent = context.agent.copy()
-        agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {})
-        options = env_options(agent) | dict(agent.get("joint_env") or {})
+        agent, options = joint_agent(context.agent)
         budget = self.timesteps_per_robot * n
         early = agent.early_stopping
         result = train_on_grid(

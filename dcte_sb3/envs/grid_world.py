@@ -238,6 +238,13 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         return None
 
     # --- internals ----------------------------------------------------------------------------
+    def _restore(self, positions: np.ndarray, at_goal: np.ndarray, elapsed: int) -> None:
+        """Put the env in the state it had ``elapsed`` steps into an episode (for search)."""
+        self._positions = np.array(positions, dtype=np.int64).reshape(self.n_robots, 2)
+        self._at_goal = np.array(at_goal, dtype=bool)
+        self._current_potential = self._potential(self._positions)
+        self._t, self._elapsed = self.start_time + elapsed, elapsed
+
     @property
     def positions(self) -> np.ndarray:
         """Current ``(row, col)`` of every robot (a copy)."""

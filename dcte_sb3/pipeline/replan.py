@@ -11,6 +11,7 @@ classical alternative (prioritized planning with space-time A*) with the same in
 
 from __future__ import annotations
 
+import functools
 import time
 import zlib
 from collections.abc import Sequence
@@ -18,14 +19,13 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.agent import joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
 
 STAGE = "joint_replanning"
@@ -107,6 +107,23 @@ def confirmed_obstacles(
     return static, reservations
 
 
+def window_env(
+    problem: PlanningProblem,
+    plan: Plan,
+    area: CollisionArea,
+    options: dict[str, Any],
+    confirmed_paths_as: ConfirmedAs = "reservations",
+    safety_margin: int = 0,
+) -> JointActionGridEnv:
+    """The joint env of ``area``: its window of the grid, each robot from its cell at
+    ``t_start`` to its cell at ``t_end``, the other robots' paths as obstacles."""
+    static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin)
+    window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
+    starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
+    goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
+    return JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
+
+
 REFERENCE_AREA_CELLS = 25
 
 
@@ -152,31 +169,24 @@ def replan_jointly(
     """
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
-    agent = context.agent.copy()
-    agent.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
-    options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
+    agent, options = joint_agent(context.agent, model, env)
     env_steps = 0
     if seeds_per_area < 1:
         raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     for attempt in range(max_attempts):
         area = collision_area(problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth)
-        static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin)
-        window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
-        starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
-        goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
         details["attempts"].append(record)
+        make_env = functools.partial(window_env, problem, plan, area, options, confirmed_paths_as, safety_margin)
         try:
-            JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
+            make_env()
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
             continue
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
         result = train_on_grid(
-            lambda window=window, starts=starts, goals=goals, static=static, reservations=reservations: (
-                JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
-            ),
+            make_env,
             model_factory(agent),
             total_timesteps=joint_budget(int(agent.joint_timesteps), area),
             n_envs=int(agent.n_envs),

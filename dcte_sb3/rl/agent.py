@@ -20,3 +20,14 @@ def env_options(agent: DictConfig) -> dict[str, Any]:
     options = OmegaConf.to_container(agent.env, resolve=True)
     assert isinstance(options, dict)
     return options
+
+
+def joint_agent(
+    agent: DictConfig, model: dict[str, Any] | None = None, env: dict[str, Any] | None = None
+) -> tuple[DictConfig, dict[str, Any]]:
+    """The agent and env options of joint-action training: ``model`` and ``env`` over the
+    agent's ``joint_model`` and ``joint_env`` sections, over its ``model`` and ``env``."""
+    joint = agent.copy()
+    joint.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
+    options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
+    return joint, options
