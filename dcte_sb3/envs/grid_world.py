@@ -251,6 +251,13 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         return self._positions.copy()
 
     @property
+    def shortest_distances(self) -> np.ndarray:
+        """Each robot's shortest-path distance from its start to its goal around the obstacles
+        and static reserved cells, alone: a lower bound on its steps, and their maximum on any
+        joint solution's."""
+        return self._distances[np.arange(self.n_robots), self.starts[:, 0], self.starts[:, 1]].copy()
+
+    @property
     def at_goal(self) -> np.ndarray:
         """Which robots have reached their goals (a copy)."""
         return self._at_goal.copy()

@@ -55,15 +55,26 @@ class GreedyPathCallback(BaseCallback):
     counts once it is solved: every robot at its goal, no collision on the way (an env that does
     not end episodes at collisions can reach the goal after bumping). With ``patience`` set,
     training stops once a rollout is solved and ``patience`` further checks have not shortened
-    it. ``first_success_step`` and ``best`` record what was found.
+    it, or at once when it is as short as any solution can be (``shortest_steps``).
+    ``first_success_step`` and ``best`` record what was found.
 
     :param eval_env: an unwrapped grid env with the task's start, goal and reservations.
     :param check_freq: env steps (summed over the vec env's envs) between checks.
     :param patience: checks without improvement after the first success before stopping;
         ``None`` trains the full budget.
+    :param shortest_steps: the fewest steps any solution can take (for one robot, its
+        shortest-path distance); with ``patience`` set, training stops at once when a rollout
+        takes that few, since it cannot improve.
     """
 
-    def __init__(self, eval_env: GridWorldEnv, check_freq: int = 500, patience: int | None = 2, verbose: int = 0):
+    def __init__(
+        self,
+        eval_env: GridWorldEnv,
+        check_freq: int = 500,
+        patience: int | None = 2,
+        verbose: int = 0,
+        shortest_steps: int | None = None,
+    ):
         super().__init__(verbose)
         if check_freq < 1:
             raise ValueError(f"check_freq must be at least 1, got {check_freq}")
@@ -72,6 +83,7 @@ class GreedyPathCallback(BaseCallback):
         self.eval_env = eval_env
         self.check_freq = check_freq
         self.patience = patience
+        self.shortest_steps = shortest_steps
         self.best: GreedyRollout | None = None
         self.first_success_step: int | None = None
         self.checks_without_improvement = 0
@@ -92,7 +104,12 @@ class GreedyPathCallback(BaseCallback):
                 self.checks_without_improvement = 0
             else:
                 self.checks_without_improvement += 1
-        stop = self.patience is not None and self.best is not None and self.checks_without_improvement >= self.patience
+        optimal = self.best is not None and self.shortest_steps is not None and self.best.steps <= self.shortest_steps
+        stop = (
+            self.patience is not None
+            and self.best is not None
+            and (optimal or self.checks_without_improvement >= self.patience)
+        )
         if stop and self.verbose:
             print(f"early stop at {self.num_timesteps} steps: greedy path of {self.best.steps} steps")
         return not stop
