@@ -41,6 +41,10 @@ def run_jobs(
         for job in jobs:
             finished(job, function(job))
         return
+    # A process's first torch optimizer imports torch._dynamo (about a second): import it here,
+    # once, so that forked workers inherit it instead of each paying for it.
+    import torch._dynamo  # noqa: F401
+
     pool = ProcessPoolExecutor(
         max_workers=min(n_jobs, len(jobs)), mp_context=multiprocessing.get_context("fork"), initializer=_quiet_worker
     )
