@@ -107,19 +107,19 @@ class DCTEPipeline(Pipeline):
                 return plan, None
             name = f"{prefix}stage3_round{round_number}"
             context.check_deadline(name)
-            replans = self._replan_clusters(problem, plan, groups, conflicts, context, name)
+            replans = self._replan_groups(problem, plan, groups, conflicts, context, name)
             failed = []
-            for cluster, replan in zip(groups, replans):
+            for group, replan in zip(groups, replans):
                 stages.append(replan.report)
                 areas.append(replan.area)
                 if replan.segments is None:
-                    failed.append(cluster)
+                    failed.append(group)
                     continue
                 area = replan.area
                 plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
             if len(failed) == len(groups):
                 # Nothing changed, so another round would pose the same problems again.
-                robots_text = "; ".join(", ".join(str(robot + 1) for robot in cluster) for cluster in failed)
+                robots_text = "; ".join(", ".join(str(robot + 1) for robot in group) for group in failed)
                 return None, f"stage 3 found no joint plan for robots {robots_text} in round {round_number}"
             started = time.perf_counter()
             before = plan.sum_of_costs
@@ -135,25 +135,25 @@ class DCTEPipeline(Pipeline):
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
         return plan, None
 
-    def _replan_clusters(
+    def _replan_groups(
         self,
         problem: PlanningProblem,
         plan: Plan,
-        clusters: Sequence[Sequence[int]],
+        groups: Sequence[Sequence[int]],
         conflicts: Sequence[Conflict],
         context: RunContext,
         round_name: str,
     ) -> list[Replan]:
-        """Stage 3 for every cluster of a round, in ``context.n_jobs`` workers.
+        """Stage 3 for every group of a round, in ``context.n_jobs`` workers.
 
-        Every cluster replans against the round's plan, whatever the order or the number of
+        Every group replans against the round's plan, whatever the order or the number of
         workers, so the result does not depend on ``n_jobs``; conflicts between the new
-        segments of two clusters are the next round's. Finished clusters are read from the
-        run's cache when a resumed run has done them.
+        segments of two groups are the next round's. Finished groups are read from the run's
+        cache when a resumed run has done them.
         """
         jobs = [
-            _ClusterJob(index, self.replan, problem, plan, tuple(cluster), tuple(conflicts), round_name)
-            for index, cluster in enumerate(clusters)
+            _GroupJob(index, self.replan, problem, plan, tuple(group), tuple(conflicts), round_name)
+            for index, group in enumerate(groups)
         ]
         keys = [self._cache_key(job, context) for job in jobs]
         replans: dict[int, Replan] = {}
@@ -165,34 +165,34 @@ class DCTEPipeline(Pipeline):
         # Workers write no cache (this process does, as results come in) and show no progress bars.
         worker_context = replace(context, cache=None, progress_bar=context.progress_bar and context.n_jobs == 1)
 
-        def finished(job: _ClusterJob, replan: Replan) -> None:
+        def finished(job: _GroupJob, replan: Replan) -> None:
             replans[job.index] = replan
             if context.cache is not None:
                 context.cache.store(keys[job.index], _encode_replan(replan))
 
-        run_jobs(functools.partial(_replan_cluster, worker_context), pending, context.n_jobs, finished)
+        run_jobs(functools.partial(_replan_group, worker_context), pending, context.n_jobs, finished)
         return [replans[job.index] for job in jobs]
 
-    def _cache_key(self, job: _ClusterJob, context: RunContext) -> str:
+    def _cache_key(self, job: _GroupJob, context: RunContext) -> str:
         agent = OmegaConf.to_container(context.agent) if context.agent is not None else None
         settings = (describe_callable(self.replan), agent, context.seed)
-        digest = input_digest(job.problem.grid, job.plan.paths, job.cluster, *settings)
-        return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.cluster)}_{digest}"
+        digest = input_digest(job.problem.grid, job.plan.paths, job.group, *settings)
+        return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.group)}_{digest}"
 
 
 @dataclass(frozen=True)
-class _ClusterJob:
+class _GroupJob:
     index: int
     replan: Callable[..., Replan]
     problem: PlanningProblem
     plan: Plan
-    cluster: tuple[int, ...]
+    group: tuple[int, ...]
     conflicts: tuple[Conflict, ...]
     round_name: str
 
 
-def _replan_cluster(context: RunContext, job: _ClusterJob) -> Replan:
-    return job.replan(job.problem, job.plan, job.cluster, job.conflicts, context, round_name=job.round_name)
+def _replan_group(context: RunContext, job: _GroupJob) -> Replan:
+    return job.replan(job.problem, job.plan, job.group, job.conflicts, context, round_name=job.round_name)
 
 
 def _encode_replan(replan: Replan) -> dict:

@@ -167,12 +167,12 @@ def replan_jointly(
     The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
+    if seeds_per_area < 1:
+        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
     env_steps = 0
-    if seeds_per_area < 1:
-        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     for attempt in range(max_attempts):
         area = collision_area(problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
