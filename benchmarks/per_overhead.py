@@ -9,6 +9,8 @@
    a run that never solves counts at its budget (the agent's stage-1 budget for the robot).
 3. Sum tree: microseconds per prioritized search of a batch of 32 (``SumTree.find``) on trees of
    20,000 and 1,000,000 leaves, the median of 2,000 searches.
+4. Optimizer: milliseconds per PERDQN gradient step (``train``) on a 32 x 32 room with the
+   preset's network, with torch's fused CPU Adam (the tuned preset) and with the default one.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def main() -> None:
     parser.add_argument("--agent", default="tuned")
     parser.add_argument("--scenarios", nargs="+", default=["paper3", "warehouse"])
     parser.add_argument("--throughput-steps", type=int, default=16_000)
-    parser.add_argument("--part", choices=["throughput", "solve", "sumtree", "all"], default="all")
+    parser.add_argument("--part", choices=["throughput", "solve", "sumtree", "optimizer", "all"], default="all")
     args = parser.parse_args()
     th.set_num_threads(1)
     agent = load_group_config("agent", args.agent)
@@ -65,6 +67,27 @@ def main() -> None:
         steps_to_solve(agent, factories, args.scenarios, args.seeds)
     if args.part in ("sumtree", "all"):
         sum_tree_search()
+    if args.part in ("optimizer", "all"):
+        gradient_step_time(agent)
+
+
+def gradient_step_time(agent, steps: int = 800) -> None:
+    """PERDQN.train's time per gradient step, fused Adam against torch's default Adam."""
+    from stable_baselines3.common.logger import configure
+
+    room = load_scenario("movingai/room-32-32-4-even-1.scen", num_robots=1)
+    print("| Adam | ms per gradient step (batch 32) |\n|---|---|")
+    for label, fused in (("fused", True), ("default", False)):
+        model_agent = agent.copy()
+        model_agent.model.policy_kwargs.optimizer_kwargs = {"fused": fused}
+        options = env_options(model_agent)
+        env = make_vec_env(lambda options=options: room.single_robot_env(0, **options), n_envs=agent.n_envs, seed=0)
+        model = model_factory(model_agent)(env=env, seed=0)
+        model.learn(2000)
+        model.set_logger(configure(None, []))
+        start = time.perf_counter()
+        model.train(steps, int(agent.model.batch_size))
+        print(f"| {label} | {1000 * (time.perf_counter() - start) / steps:.2f} |")
 
 
 def sum_tree_search(batch: int = 32, repeats: int = 2000) -> None:
