@@ -164,7 +164,8 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
     started = time.perf_counter()
-    deadline = None if cfg.time_limit_s is None else Deadline.after(float(cfg.time_limit_s))
+    limit = cfg.get("time_limit_s")  # runs saved before time limits existed have none
+    deadline = None if limit is None else Deadline.after(float(limit))
     scenario = _instantiate(cfg.scenario, "scenario")
     pipeline = _instantiate(cfg.pipeline, "pipeline")
     executor = _instantiate(cfg.tracker, "tracker")
@@ -193,7 +194,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             time.perf_counter() - started if wall_time_s is None else wall_time_s,
             label=label,
             variant=variant,
-            time_limit_s=cfg.time_limit_s,
+            time_limit_s=limit,
             **extra,
         )
 
