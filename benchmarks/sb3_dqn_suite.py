@@ -32,6 +32,16 @@ stable_baselines3.DQN = PERDQN
 stable_baselines3.dqn.DQN = PERDQN
 '''
 
+# Collected with the rest: shows that the test modules got PERDQN under the name DQN.
+SWAP_TEST = '''from stable_baselines3 import DQN
+
+
+def test_dqn_is_perdqn():
+    from dcte_sb3 import PERDQN
+
+    assert DQN is PERDQN
+'''
+
 
 def fetch_tests(out: Path) -> Path:
     installed = version("stable-baselines3")
@@ -43,6 +53,7 @@ def fetch_tests(out: Path) -> Path:
         with tarfile.open(next(out.glob(f"stable_baselines3-{installed}.tar.gz"))) as archive:
             archive.extractall(out, filter="data")
     (source / "tests" / "conftest.py").write_text(CONFTEST)
+    (source / "tests" / "test_zz_dqn_is_perdqn.py").write_text(SWAP_TEST)
     return source
 
 
