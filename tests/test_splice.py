@@ -50,3 +50,13 @@ def test_a_robot_parked_before_the_window_gets_its_segment_at_t_start():
     assert [spliced.position(0, t) for t in range(4, 7)] == list(segment)
     assert spliced.paths[0] == ((0, 0), (0, 1), (0, 2), (0, 2)) + segment
     assert detect_conflicts(spliced) == []
+
+
+def test_a_cut_that_trades_one_conflict_for_another_is_refused():
+    # robot 1's wait at (1, 0) lets robot 2 pass (1, 1) at t = 1, and costs a conflict with robot
+    # 3 at (1, 3) at t = 4. Cutting it would trade that conflict for the one with robot 2, which a
+    # joint replanning has just resolved: round after round the same conflict would come back.
+    waiting = [(1, 0), (1, 0), (1, 1), (1, 2), (1, 3), (1, 4)]
+    plan = Plan.from_lists([waiting, [(0, 1), (1, 1), (2, 1)], [(0, 3)] * 4 + [(1, 3), (2, 3)]])
+    assert [(c.robots, c.t) for c in detect_conflicts(plan)] == [((0, 2), 4)]
+    assert remove_needless_waits(plan).paths[0] == tuple(waiting)

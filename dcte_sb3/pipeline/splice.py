@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 
 from dcte_sb3.pipeline.conflicts import detect_conflicts
@@ -35,8 +36,9 @@ def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, se
     return Plan(tuple(paths))
 
 
-def _conflict_count(plan: Plan, robot: int) -> int:
-    return sum(robot in conflict.robots for conflict in detect_conflicts(plan))
+def _conflicts_by_partner(plan: Plan, robot: int) -> Counter[int]:
+    """How many conflicts ``robot`` has with each other robot."""
+    return Counter(c.robots[1] if c.robots[0] == robot else c.robots[0] for c in detect_conflicts(plan) if robot in c.robots)
 
 
 def _with_path(plan: Plan, robot: int, path: Path) -> Plan:
@@ -49,8 +51,10 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
     """Shorten paths by dropping waits and revisits (loops) wherever that adds no conflict.
 
     A wait is ``path[t] == path[t + 1]``; a loop is a return to a cell visited earlier. Each
-    candidate cut moves the rest of the path earlier, and is kept only if the robot's number of
-    conflicts does not grow. Trailing waits on the goal are trimmed as well.
+    candidate cut moves the rest of the path earlier, and is kept only if it gives the robot no
+    conflict with any robot beyond those it had: trading one conflict for another would undo a
+    joint replanning that just resolved the other, and the same conflict would come back round
+    after round. Trailing waits on the goal are trimmed as well.
     """
     for _ in range(max_passes):
         changed = False
@@ -65,7 +69,7 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
 
 def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     path = plan.paths[robot]
-    baseline = _conflict_count(plan, robot)
+    baseline = _conflicts_by_partner(plan, robot)
     last_seen: dict = {}
     candidates: list[tuple[int, int]] = []
     for t, cell in enumerate(path):
@@ -75,6 +79,6 @@ def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     # Longest cuts first: a loop removes more than the waits inside it.
     for first, second in sorted(candidates, key=lambda pair: pair[0] - pair[1]):
         trial = _with_path(plan, robot, path[: first + 1] + path[second + 1 :])
-        if _conflict_count(trial, robot) <= baseline:
+        if not _conflicts_by_partner(trial, robot) - baseline:
             return trial
     return None
