@@ -33,14 +33,14 @@ stable_baselines3.dqn.DQN = PERDQN
 '''
 
 # Collected with the rest: shows that the test modules got PERDQN under the name DQN.
-SWAP_TEST = '''from stable_baselines3 import DQN
+SWAP_TEST = """from stable_baselines3 import DQN
 
 
 def test_dqn_is_perdqn():
     from dcte_sb3 import PERDQN
 
     assert DQN is PERDQN
-'''
+"""
 
 
 def fetch_tests(out: Path) -> Path:

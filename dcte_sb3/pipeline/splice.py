@@ -38,7 +38,8 @@ def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, se
 
 def _conflicts_by_partner(plan: Plan, robot: int) -> Counter[int]:
     """How many conflicts ``robot`` has with each other robot."""
-    return Counter(c.robots[1] if c.robots[0] == robot else c.robots[0] for c in detect_conflicts(plan) if robot in c.robots)
+    conflicts = detect_conflicts(plan)
+    return Counter(c.robots[1] if c.robots[0] == robot else c.robots[0] for c in conflicts if robot in c.robots)
 
 
 def _with_path(plan: Plan, robot: int, path: Path) -> Plan:
