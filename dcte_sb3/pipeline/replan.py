@@ -5,8 +5,9 @@ a :class:`JointActionGridEnv` cut out of the grid around the cluster's conflicts
 robot's cell where the window starts to its cell where it ends, with the confirmed paths of all
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
-new seed and then on a larger area, a bounded number of times. ``replan_prioritized`` is the
-classical alternative (prioritized planning with space-time A*) with the same interface.
+new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times.
+``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
+with the same interface.
 """
 
 from __future__ import annotations
@@ -144,7 +145,7 @@ def replan_jointly(
     margin: int = 2,
     growth: int = 1,
     max_attempts: int = 3,
-    seeds_per_area: int = 2,
+    seeds_per_area: int = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     env: dict[str, Any] | None = None,
@@ -156,9 +157,8 @@ def replan_jointly(
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
     :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
     :param max_attempts: attempts before the cluster is reported as failed.
-    :param seeds_per_area: attempts, each with its own seed, on one area before it grows: a
-        larger area makes the learning problem harder, so a failed training is first retried
-        as it was, and the area grows only when that fails too.
+    :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
+        larger area is a harder learning problem, but one too small may hold no joint plan).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
