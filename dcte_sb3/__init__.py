@@ -6,13 +6,20 @@ Importing the package registers the Gymnasium ids ``dcte/SingleRobotGrid-v0`` an
 
 from dcte_sb3 import envs as envs
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv
-from dcte_sb3.rl import PERDQN, PrioritizedDictReplayBuffer, PrioritizedNStepReplayBuffer, PrioritizedReplayBuffer
+from dcte_sb3.rl import (
+    PERDQN,
+    PERQRDQN,
+    PrioritizedDictReplayBuffer,
+    PrioritizedNStepReplayBuffer,
+    PrioritizedReplayBuffer,
+)
 from dcte_sb3.world import ScenarioError, load_scenario
 
 __version__ = "0.1.0"
 
 __all__ = [
     "PERDQN",
+    "PERQRDQN",
     "JointActionGridEnv",
     "PrioritizedDictReplayBuffer",
     "PrioritizedNStepReplayBuffer",

@@ -15,11 +15,19 @@ CONF_DIR = _SOURCE_CONF if (_SOURCE_CONF / "config.yaml").is_file() else _INSTAL
 
 
 def load_group_config(group: str, name: str) -> DictConfig:
-    """``conf/<group>/<name>.yaml`` as an OmegaConf object, e.g. ``load_group_config("agent", "paper")``."""
+    """``conf/<group>/<name>.yaml`` as an OmegaConf object, e.g. ``load_group_config("agent", "paper")``.
+
+    An entry that extends others of its group (``defaults: [tuned, _self_]``, as
+    ``agent/qrdqn.yaml`` does) is merged over them, as Hydra composes it.
+    """
     path = CONF_DIR / group / f"{name}.yaml"
     if not path.is_file():
         available = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
         raise FileNotFoundError(f"no config {group}/{name}.yaml in {CONF_DIR} (available: {', '.join(available)})")
     config = OmegaConf.load(path)
     assert isinstance(config, DictConfig)
-    return config
+    defaults = config.pop("defaults", [])
+    bases = [load_group_config(group, str(entry)) for entry in defaults if isinstance(entry, str) and entry != "_self_"]
+    merged = OmegaConf.merge(*bases, config)
+    assert isinstance(merged, DictConfig)
+    return merged

@@ -1,6 +1,6 @@
 import pytest
 
-from dcte_sb3 import PERDQN, PrioritizedReplayBuffer
+from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
 from dcte_sb3.config import load_group_config
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
@@ -17,17 +17,17 @@ def test_paper_preset_is_faithful():
     assert paper.env.reward_shaping is False and paper.early_stopping.patience is None
 
 
-@pytest.mark.parametrize("name", ["paper", "tuned"])
-def test_agent_presets_build_a_per_dqn(paper3, name):
+@pytest.mark.parametrize(("name", "algorithm"), [("paper", PERDQN), ("tuned", PERDQN), ("qrdqn", PERQRDQN)])
+def test_agent_presets_build_their_prioritized_learner(paper3, name, algorithm):
     agent = load_group_config("agent", name)
     env = paper3.single_robot_env(0, **env_options(agent))
     model = model_factory(agent)(env=env, seed=0)
-    assert isinstance(model, PERDQN) and isinstance(model.replay_buffer, PrioritizedReplayBuffer)
+    assert type(model) is algorithm and isinstance(model.replay_buffer, PrioritizedReplayBuffer)
     assert model.batch_size == 32
 
 
 def test_unknown_preset_names_the_available_ones():
-    with pytest.raises(FileNotFoundError, match="available: paper, tuned"):
+    with pytest.raises(FileNotFoundError, match="available: paper, qrdqn, tuned"):
         load_group_config("agent", "fast")
 
 
@@ -45,3 +45,9 @@ def test_training_with_early_stopping_finds_the_shortest_path(paper3):
     assert result.best is not None and result.best.steps == 9
     assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)
     assert result.env_steps < agent.single_robot_timesteps  # stopped early
+
+
+def test_the_qrdqn_preset_is_the_tuned_one_but_for_its_learner():
+    tuned, qrdqn = load_group_config("agent", "tuned"), load_group_config("agent", "qrdqn")
+    assert qrdqn.model._target_ == "dcte_sb3.PERQRDQN" and qrdqn.model.policy_kwargs.n_quantiles == 25
+    assert qrdqn.model.learning_rate == tuned.model.learning_rate and qrdqn.joint_env == tuned.joint_env

@@ -238,3 +238,40 @@ def test_beta_is_annealed_over_the_budget_so_an_early_stop_ends_below_final_beta
     assert model.num_timesteps < 100_000
     progress = model.num_timesteps / 100_000
     assert model.replay_buffer.beta == pytest.approx(0.4 + 0.6 * progress, abs=0.01)
+
+
+# --- QR-DQN on the same prioritized replay --------------------------------------------------
+
+
+def test_per_qrdqn_loss_is_sb3_contribs_quantile_loss_per_sample():
+    from sb3_contrib.common.utils import quantile_huber_loss
+
+    from dcte_sb3 import PERQRDQN
+
+    model = PERQRDQN("MlpPolicy", vec_env(), seed=0, policy_kwargs={"n_quantiles": 8}, learning_starts=0)
+    model.learn(200)
+    batch = model.replay_buffer.sample(16)
+    per_sample, priorities = model._per_sample_loss(batch, model.gamma)
+    with th.no_grad():
+        next_quantiles = model.quantile_net_target(batch.next_observations)
+        greedy = next_quantiles.mean(dim=1, keepdim=True).argmax(dim=2, keepdim=True).expand(16, 8, 1)
+        target = batch.rewards + (1 - batch.dones) * model.gamma * next_quantiles.gather(2, greedy).squeeze(2)
+        current = model.quantile_net(batch.observations).gather(2, batch.actions[..., None].expand(16, 8, 1)).squeeze(2)
+        reference = quantile_huber_loss(current, target, sum_over_quantiles=True)
+    assert per_sample.shape == (16,) and th.allclose(per_sample.mean(), reference)
+    assert th.equal(priorities, per_sample.detach())
+
+
+def test_per_qrdqn_weights_its_loss_and_with_a_plain_buffer_is_qrdqn():
+    from sb3_contrib import QRDQN
+
+    from dcte_sb3 import PERQRDQN
+
+    parameters = []
+    for algorithm, kwargs in ((QRDQN, {}), (PERQRDQN, {"replay_buffer_class": ReplayBuffer})):
+        model = algorithm("MlpPolicy", vec_env(n_envs=2), seed=3, policy_kwargs={"n_quantiles": 8}, **kwargs)
+        model.learn(600)
+        parameters.append(th.cat([p.detach().ravel() for p in model.policy.parameters()]))
+    assert th.equal(*parameters)
+    model = PERQRDQN("MlpPolicy", vec_env(), seed=0, policy_kwargs={"n_quantiles": 8})
+    assert isinstance(model.replay_buffer, PrioritizedReplayBuffer)

@@ -1,0 +1,12 @@
+# The tuned preset with QR-DQN (sb3-contrib) in place of DQN, on the same prioritized replay:
+#   dcte-run agent=qrdqn
+# Each action's return is learnt as 25 quantiles instead of one mean; benchmarks/README.md
+# compares it with PERDQN on stage 1 and stage 3.
+defaults:
+  - tuned
+  - _self_
+
+model:
+  _target_: dcte_sb3.PERQRDQN
+  policy_kwargs:
+    n_quantiles: 25
