@@ -1,6 +1,7 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
     python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32]
+                                        [--agent tuned] [--variants "window (tuned)" ...]
 
 The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py``
 (two robots must pass each other by a siding while a third robot's confirmed path crosses the
@@ -8,7 +9,7 @@ window), and every group of the first stage-3 round on a 16 x 16 open grid and o
 room-32-32-4 (``even-1``) with 16 robots, from A* stage-1 paths so that the windows do not
 depend on a learned stage. Each window is first solved by an exhaustive search over joint
 states, with the reservations, which shows it has a joint plan and how short it can be. Then
-each variant of the tuned preset trains ``replan_jointly`` once per seed (one attempt, the
+each variant of the agent preset (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the
 given budget for a pair in 5 x 5 cells) and the table gives how many seeds found a joint plan
 and their median steps to it.
 """
@@ -77,6 +78,7 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
     parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32"])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
+    parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
     args = parser.parse_args()
     th.set_num_threads(1)
     cases = []
@@ -94,7 +96,7 @@ def main() -> None:
     for name, problem, plan, group in cases:
         cells = []
         for variant in args.variants:
-            agent = load_group_config("agent", "tuned")
+            agent = load_group_config("agent", args.agent)
             for section, values in VARIANTS[variant].items():
                 for key, value in values.items():
                     agent[section][key] = value
