@@ -26,6 +26,7 @@ from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.cli.run import EXIT_SUCCESS  # noqa: F401  (registers the config resolvers)
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.reports.results import lower_bound
 
 
 def main() -> None:
@@ -43,7 +44,11 @@ def main() -> None:
             if optimum is None:
                 search = conflict_based_search(scenario.grid, scenario.starts, scenario.goals, 60)
                 optimum = None if search.plan is None else search.plan.sum_of_costs
-                print(f"{scenario.name}: optimal sum of costs {optimum} (CBS)", flush=True)
+                print(
+                    f"{scenario.name}: optimal sum of costs {optimum} (CBS), lower bound {lower_bound(scenario)} "
+                    "(the sum of the robots' shortest paths)",
+                    flush=True,
+                )
             pipeline = instantiate(cfg.pipeline, _convert_="all")
             executor = instantiate(cfg.tracker, _convert_="all")
             context = RunContext(agent=cfg.agent, seed=seed, n_jobs=int(cfg.n_jobs))
@@ -52,9 +57,12 @@ def main() -> None:
             seconds = time.perf_counter() - started
             cost = result.plan.sum_of_costs if result.success else None
             rows.append((seed, result.success, cost, seconds, result.env_steps))
+            replans = [stage.details for stage in result.stages if stage.name == "joint_replanning"]
+            attempts = sum(len(details.get("attempts", ())) for details in replans)
             print(
                 f"seed {seed:2d}: success {result.success}, sum of costs {cost}, {seconds:.1f} s, "
-                f"{result.env_steps:,} env steps{'' if result.success else ' - ' + str(result.failure)}",
+                f"{result.env_steps:,} env steps, {len(replans)} joint replanning(s) in {attempts} attempt(s)"
+                f"{'' if result.success else ' - ' + str(result.failure)}",
                 flush=True,
             )
     solved = [row for row in rows if row[1]]
