@@ -145,15 +145,17 @@ def test_joint_dqn_solves_a_small_crossing():
     assert detect_conflicts(result.plan) == [] and result.env_steps > 0
 
 
-def test_cbs_never_searches_past_the_runs_time_limit():
+@pytest.mark.parametrize("own_limit", [None, 30])
+def test_cbs_never_searches_past_the_runs_time_limit(own_limit):
     from dcte_sb3.deadline import Deadline, TimeLimitReached
     from dcte_sb3.pipeline.problem import PlanningProblem
 
-    # the T-junction case above: CBS's own limit (30 s) would search on, the run's 0.3 s may not
+    # the T-junction case above: CBS's own limit (30 s, or all the run leaves) would search on,
+    # the run's 0.3 s may not
     grid = np.array([[1, 0, 1], [1, 0, 1], [0, 0, 0], [0, 1, 1]], dtype=bool)
     problem = PlanningProblem(grid, ((1, 1), (0, 1), (2, 0)), ((2, 1), (3, 0), (2, 2)))
     context = RunContext(agent=None, deadline=Deadline.after(0.3))
     stages = []
     with pytest.raises(TimeLimitReached, match="time_limit_s=0.3 reached in cbs"):
-        CBSPipeline(time_limit_s=30).plan(problem, range(3), None, context, stages, [], "stage1")
+        CBSPipeline(time_limit_s=own_limit).plan(problem, range(3), None, context, stages, [], "stage1")
     assert stages[0].details["timed_out"] and stages[0].wall_time_s < 0.6

@@ -157,32 +157,36 @@ def conflict_based_search(
     return CBSResult(None, expanded, False, time.perf_counter() - started)
 
 
+DEFAULT_TIME_LIMIT_S = 30.0
+
+
 @dataclass
 class CBSPipeline(Pipeline):
     """``pipeline=cbs``: the whole plan by Conflict-Based Search, then execution and validation.
 
-    :param time_limit_s: search time per planning call; past it the run fails honestly. It
-        never exceeds what is left of the run's own ``time_limit_s``: when that is what runs
-        out, the run stops as timed out.
+    :param time_limit_s: search time per planning call; past it the run fails honestly.
+        ``None`` (the default) searches for as long as the run's own ``time_limit_s`` leaves,
+        or ``DEFAULT_TIME_LIMIT_S`` in a run without one; a number never exceeds what the run
+        leaves either. When the run's limit is what runs out, the run stops as timed out.
     :param max_nodes: constraint-tree nodes per planning call.
     """
 
-    time_limit_s: float = 30.0
+    time_limit_s: float | None = None
     max_nodes: int = 200_000
     max_event_replans: int = 5
     name: str = "cbs"
 
     def plan(self, problem, robots, keep, context, stages, areas, round_name):
-        limit = self.time_limit_s
-        run_limit_binds = context.deadline is not None and context.deadline.remaining_s() < limit
-        if run_limit_binds:
-            limit = max(context.deadline.remaining_s(), 0.0)
+        own = DEFAULT_TIME_LIMIT_S if self.time_limit_s is None and context.deadline is None else self.time_limit_s
+        left = None if context.deadline is None else max(context.deadline.remaining_s(), 0.0)
+        run_limit_binds = left is not None and (own is None or left < own)
+        limit = left if run_limit_binds else own
         result = conflict_based_search(problem.grid, list(problem.starts), list(problem.goals), limit, self.max_nodes)
         details = {"planner": "cbs", "expanded_nodes": result.expanded, "timed_out": result.timed_out}
         stages.append(StageReport("cbs", result.wall_time_s, 0, result.plan is not None, details))
         if result.timed_out and run_limit_binds:
             raise TimeLimitReached(context.deadline.limit_s, round_name.replace("stage1", "cbs"))
         if result.plan is None:
-            why = f"time limit {self.time_limit_s} s" if result.timed_out else "no plan exists"
+            why = f"time limit {limit:g} s" if result.timed_out else "no plan exists"
             return None, f"CBS found no plan ({why}, {result.expanded} nodes)"
         return result.plan, None
