@@ -9,6 +9,7 @@ the env should cost a small fraction of that.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import time
 
@@ -34,10 +35,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20_000)
     args = parser.parse_args()
     warehouse = load_scenario("warehouse")
-    print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print("| env | robots | observation | steps/s |")
     print("|---|---|---|---|")
-    for observation in ("onehot", "relative", "window"):
+    for observation in ("onehot", "cell", "relative", "window"):
         env = warehouse.single_robot_env(0, observation=observation, terminate_on_collision=False)
         print(f"| SingleRobotGridEnv | 1 | {observation} | {measure(env, args.steps):,.0f} |")
         for n in (1, 3, 5):

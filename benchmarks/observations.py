@@ -2,7 +2,7 @@
 
     python benchmarks/observations.py [--seeds 5] [--agent tuned] [--scenarios paper3 warehouse]
 
-For each encoder (``onehot``, ``relative``, ``window``) the agent preset is trained on every single
+For each encoder (``cell``, the tuned preset's, ``relative``, ``window``) the agent preset is trained on every single
 robot of each scenario until its greedy rollout first reaches the goal (checked every 100 steps);
 a run that never solves counts at its budget.
 """
@@ -10,6 +10,7 @@ a run that never solves counts at its budget.
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 
@@ -27,10 +28,10 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--agent", default="tuned")
     parser.add_argument("--scenarios", nargs="+", default=["paper3", "warehouse"])
-    parser.add_argument("--encoders", nargs="+", default=["onehot", "relative", "window"])
+    parser.add_argument("--encoders", nargs="+", default=["cell", "relative", "window"])
     args = parser.parse_args()
     th.set_num_threads(1)
-    print(f"machine: {platform.machine()}, 1 torch thread, Python {platform.python_version()}; agent {args.agent}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, 1 torch thread, Python {platform.python_version()}; agent {args.agent}")
     print("| scenario | observation | solved | optimal paths | median steps to solve |\n|---|---|---|---|---|")
     for scenario_name in args.scenarios:
         scenario = load_scenario(scenario_name)
