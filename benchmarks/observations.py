@@ -2,9 +2,10 @@
 
     python benchmarks/observations.py [--seeds 5] [--agent tuned] [--scenarios paper3 warehouse]
 
-For each encoder (``cell``, the tuned preset's, ``relative``, ``window``) the agent preset is trained on every single
-robot of each scenario until its greedy rollout first reaches the goal (checked every 100 steps);
-a run that never solves counts at its budget.
+For each encoder (``cell``, the tuned preset's, ``relative``, ``window``) the agent preset is
+trained on every single robot of each scenario until its greedy rollout first reaches the goal
+(checked every 100 steps); a run that never solves counts at its budget. ``onehot`` gives the
+network the same input as ``cell`` (SB3 one-hot encodes cell indices) and so learns the same.
 """
 
 from __future__ import annotations
@@ -31,7 +32,10 @@ def main() -> None:
     parser.add_argument("--encoders", nargs="+", default=["cell", "relative", "window"])
     args = parser.parse_args()
     th.set_num_threads(1)
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, 1 torch thread, Python {platform.python_version()}; agent {args.agent}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, 1 torch thread, "
+        f"Python {platform.python_version()}; agent {args.agent}"
+    )
     print("| scenario | observation | solved | optimal paths | median steps to solve |\n|---|---|---|---|---|")
     for scenario_name in args.scenarios:
         scenario = load_scenario(scenario_name)
