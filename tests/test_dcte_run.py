@@ -250,7 +250,8 @@ def test_a_resumed_run_reuses_finished_stages_and_matches_an_uninterrupted_one(t
     command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", *overrides]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not (run_dir / "models" / "stage1_robot1.zip").exists() and time.monotonic() < deadline:
+    # robot 1 is finished once its resume-cache entry exists; its model file is written a moment earlier
+    while not list((run_dir / "cache").glob("stage1_robot1_*.json")) and time.monotonic() < deadline:
         time.sleep(0.2)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=120)
