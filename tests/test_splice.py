@@ -1,6 +1,10 @@
-import pytest
+from collections import Counter
 
-from dcte_sb3.pipeline.conflicts import detect_conflicts
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from dcte_sb3.pipeline.conflicts import conflicts_by_partner, detect_conflicts
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
 
@@ -60,3 +64,16 @@ def test_a_cut_that_trades_one_conflict_for_another_is_refused():
     plan = Plan.from_lists([waiting, [(0, 1), (1, 1), (2, 1)], [(0, 3)] * 4 + [(1, 3), (2, 3)]])
     assert [(c.robots, c.t) for c in detect_conflicts(plan)] == [((0, 2), 4)]
     assert remove_needless_waits(plan).paths[0] == tuple(waiting)
+
+
+@given(
+    st.lists(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 2)), min_size=1, max_size=6), min_size=2, max_size=5),
+    st.data(),
+)
+def test_conflicts_by_partner_counts_what_detect_conflicts_lists(paths, data):
+    plan = Plan(tuple(tuple(path) for path in paths))
+    robot = data.draw(st.integers(0, len(paths) - 1))
+    expected = Counter(
+        c.robots[1] if c.robots[0] == robot else c.robots[0] for c in detect_conflicts(plan) if robot in c.robots
+    )
+    assert conflicts_by_partner(plan, robot) == expected

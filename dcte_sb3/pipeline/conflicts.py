@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
@@ -43,6 +44,28 @@ def detect_conflicts(plan: Plan) -> list[Conflict]:
         cells = (tuple(map(int, now[t, i])), tuple(map(int, now[t, j])))
         conflicts.append(Conflict("swap", (int(i), int(j)), int(t), cells))
     return sorted(conflicts, key=lambda c: (c.t, c.robots, c.kind))
+
+
+def conflicts_by_partner(plan: Plan, robot: int) -> Counter[int]:
+    """How many conflicts ``robot`` has with each other robot, as :func:`detect_conflicts` counts them.
+
+    Only the robot's own row is compared with the others (time x robots rather than time x robots
+    x robots), since stage 4 asks this once per candidate cut of every path.
+    """
+    positions = positions_over_time(plan)
+    mine = positions[:, robot]
+    vertex = (positions == mine[:, None, :]).all(axis=2)
+    now, later = positions[:-1], positions[1:]
+    moved = (now != later).any(axis=2)
+    swap = (
+        (now == later[:, robot][:, None, :]).all(axis=2)
+        & (later == now[:, robot][:, None, :]).all(axis=2)
+        & moved
+        & moved[:, robot][:, None]
+    )
+    counts = vertex.sum(axis=0) + swap.sum(axis=0)
+    counts[robot] = 0
+    return Counter({int(partner): int(counts[partner]) for partner in np.nonzero(counts)[0]})
 
 
 def cluster_conflicts(conflicts: list[Conflict]) -> list[tuple[int, ...]]:

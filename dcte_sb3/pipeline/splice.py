@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Sequence
 
-from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.conflicts import conflicts_by_partner
 from dcte_sb3.pipeline.plan import Path, Plan
 
 
@@ -36,12 +35,6 @@ def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, se
     return Plan(tuple(paths))
 
 
-def _conflicts_by_partner(plan: Plan, robot: int) -> Counter[int]:
-    """How many conflicts ``robot`` has with each other robot."""
-    conflicts = detect_conflicts(plan)
-    return Counter(c.robots[1] if c.robots[0] == robot else c.robots[0] for c in conflicts if robot in c.robots)
-
-
 def _with_path(plan: Plan, robot: int, path: Path) -> Plan:
     paths = list(plan.paths)
     paths[robot] = path
@@ -70,7 +63,7 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
 
 def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     path = plan.paths[robot]
-    baseline = _conflicts_by_partner(plan, robot)
+    baseline = conflicts_by_partner(plan, robot)
     last_seen: dict = {}
     candidates: list[tuple[int, int]] = []
     for t, cell in enumerate(path):
@@ -80,6 +73,6 @@ def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     # Longest cuts first: a loop removes more than the waits inside it.
     for first, second in sorted(candidates, key=lambda pair: pair[0] - pair[1]):
         trial = _with_path(plan, robot, path[: first + 1] + path[second + 1 :])
-        if not _conflicts_by_partner(trial, robot) - baseline:
+        if not conflicts_by_partner(trial, robot) - baseline:
             return trial
     return None
