@@ -13,6 +13,7 @@ from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.joint_action import JointActionGridEnv
 from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
+from dcte_sb3.envs.parallel import GridParallelEnv, parallel_env
 from dcte_sb3.envs.reservations import SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.single_robot import SingleRobotGridEnv
 
@@ -31,6 +32,7 @@ __all__ = [
     "ENV_IDS",
     "GoalConditionedGridEnv",
     "GridLayout",
+    "GridParallelEnv",
     "GridWorldEnv",
     "JointActionGridEnv",
     "ObservationEncoder",
@@ -40,5 +42,6 @@ __all__ = [
     "decode_joint_actions",
     "encode_joint_action",
     "encode_joint_actions",
+    "parallel_env",
     "path_footprint",
 ]

@@ -127,6 +127,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         # Obstacles and reserved cells with a one-cell border of wall: the map edge needs no test.
         self._walls = np.pad(self.blocked, 1, constant_values=True)
         self._positions = self.starts.copy()
+        self._previous_positions = self._positions
         self._current_potential = self._potential(self._positions)
         self._at_goal = np.zeros(self.n_robots, dtype=bool)
         self._t = self.start_time
@@ -173,6 +174,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         self._positions = self.starts.copy()
+        self._previous_positions = self._positions
         self._at_goal = (self._positions == self.goals).all(axis=1)
         self._current_potential = self._potential(self._positions)
         self._t = self.start_time
@@ -183,9 +185,20 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         action = int(action)
         if not 0 <= action < self.action_space.n:
             raise ValueError(f"action {action!r} is not in {self.action_space}")
+        rewards, collided, terminated, truncated = self.move_robots(self.robot_moves(action))
+        reward = float(rewards.sum()) + self._shaping_reward()
+        return self._observation(), reward, terminated, truncated, self._info(collided)
+
+    def move_robots(self, moves: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool, bool]:
+        """Advance one step with move ``moves[i]`` (a row of ``MOVES``) for robot i.
+
+        Returns the paper's reward of each robot (no shaping), which robots collided, and whether
+        the episode terminated or was truncated. :meth:`step` and the PettingZoo env share it.
+        """
         old = self._positions
+        self._previous_positions = old
         moving = ~self._at_goal if self.park_at_goal else np.ones(self.n_robots, dtype=bool)
-        new = old + MOVES[self.robot_moves(action)] * moving[:, None]
+        new = old + MOVES[moves] * moving[:, None]
 
         collided = self._walls[new[:, 0] + 1, new[:, 1] + 1]
         new[collided] = old[collided]
@@ -215,20 +228,33 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
         at_goal = self._at_goal | arrived if self.park_at_goal else on_goal
         terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
-        reward = float(rewards.sum())
-        if self.reward_shaping:
-            # Zero potential at the goal only: a crash keeps the potential of the cell the robot
-            # stopped in, so crashing far from the goal cannot pay.
-            next_potential = self._potential(new)
-            reward += self.shaping_gamma * next_potential - self._current_potential
-            self._current_potential = next_potential
-
         self._positions = new
         self._at_goal = at_goal
         self._t += 1
         self._elapsed += 1
         truncated = not terminated and self._elapsed >= self.max_episode_steps
-        return self._observation(), reward, terminated, truncated, self._info(collided)
+        return rewards, collided, terminated, truncated
+
+    def _shaping_reward(self) -> float:
+        """The potential-based shaping term of the last step, if shaping is on (else 0)."""
+        if not self.reward_shaping:
+            return 0.0
+        # Zero potential at the goal only: a crash keeps the potential of the cell the robot
+        # stopped in, so crashing far from the goal cannot pay.
+        next_potential = self._potential(self._positions)
+        shaping = self.shaping_gamma * next_potential - self._current_potential
+        self._current_potential = next_potential
+        return shaping
+
+    def robot_shaping_rewards(self) -> np.ndarray:
+        """Each robot's share of the last step's shaping term, ``gamma * phi_i(s') - phi_i(s)``
+        with ``phi_i`` minus its distance to goal; they sum to the joint term. Zeros without shaping."""
+        if not self.reward_shaping:
+            return np.zeros(self.n_robots)
+        robots = np.arange(self.n_robots)
+        before = self._distances[robots, self._previous_positions[:, 0], self._previous_positions[:, 1]]
+        after = self._distances[robots, self._positions[:, 0], self._positions[:, 1]]
+        return -self.shaping_gamma * after + before
 
     def render(self) -> str | np.ndarray | None:
         if self.render_mode == "ansi":
@@ -241,6 +267,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     def _restore(self, positions: np.ndarray, at_goal: np.ndarray, elapsed: int) -> None:
         """Put the env in the state it had ``elapsed`` steps into an episode (for search)."""
         self._positions = np.array(positions, dtype=np.int64).reshape(self.n_robots, 2)
+        self._previous_positions = self._positions
         self._at_goal = np.array(at_goal, dtype=bool)
         self._current_potential = self._potential(self._positions)
         self._t, self._elapsed = self.start_time + elapsed, elapsed

@@ -70,9 +70,24 @@ class ObservationEncoder(ABC):
     def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
         features = self.robot_features(positions, t).astype(np.float32, copy=False).ravel()
         if self.time_feature:
-            elapsed = (t - self.layout.start_time) / self.layout.max_episode_steps
-            features = np.append(features, np.float32(min(elapsed, 1.0)))
+            features = np.append(features, self._clock(t))
         return features
+
+    def robot_observation_space(self) -> spaces.Space:
+        """The space of one robot's part of the observation (:meth:`encode_per_robot`)."""
+        low, high = self.bounds()
+        size = self.features_per_robot() + int(self.time_feature)
+        return spaces.Box(low=low, high=high, shape=(size,), dtype=np.float32)
+
+    def encode_per_robot(self, positions: np.ndarray, t: int) -> np.ndarray:
+        """One observation per robot, shape ``(n_robots, ...)``: its features, and the clock if on."""
+        features = self.robot_features(positions, t).astype(np.float32, copy=False)
+        if self.time_feature:
+            features = np.concatenate([features, np.full((len(features), 1), self._clock(t))], axis=1)
+        return features
+
+    def _clock(self, t: int) -> np.float32:
+        return np.float32(min((t - self.layout.start_time) / self.layout.max_episode_steps, 1.0))
 
 
 class RelativeGoalEncoder(ObservationEncoder):
@@ -135,6 +150,12 @@ class CellIndexEncoder(ObservationEncoder):
     def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
         index = positions[:, 0] * self.layout.blocked.shape[1] + positions[:, 1]
         return np.int64(index[0]) if self.layout.n_robots == 1 else index.astype(np.int64)
+
+    def robot_observation_space(self) -> spaces.Space:
+        return spaces.Discrete(int(self.layout.blocked.size))
+
+    def encode_per_robot(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return (positions[:, 0] * self.layout.blocked.shape[1] + positions[:, 1]).astype(np.int64)
 
 
 class LocalWindowEncoder(ObservationEncoder):
