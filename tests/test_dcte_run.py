@@ -7,6 +7,7 @@ import sys
 import time
 
 import pytest
+from PIL import Image
 
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.validate import plan_faults
@@ -54,6 +55,9 @@ def test_dcte_run_plans_validates_and_writes_its_outputs(tmp_path, scenario):
         "execution",
     }
     assert (run_dir / "plan.png").stat().st_size > 0
+    with Image.open(run_dir / "plan.gif") as animation:
+        assert animation.n_frames >= result["makespan"] + 1
+    assert (run_dir / "plan.gif").stat().st_size < 400_000
     assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))
     assert (run_dir / "models" / "stage1_robot1.zip").is_file()
     assert "validated plan" in completed.stdout

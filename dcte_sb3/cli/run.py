@@ -5,8 +5,8 @@
     dcte-run scenario.path=my_case.yaml pipeline/plan_individually=astar
     dcte-run -m seed=0,1,2,3,4               # a Hydra multirun sweep
 
-Writes ``result.json``, ``plan.png``, TensorBoard event files and the saved models into the run
-directory under ``runs/``. Exit status 0 when the plan was executed and validated, 1 when planning
+Writes ``result.json``, ``plan.png``, ``plan.gif``, TensorBoard event files and the saved models
+into the run directory under ``runs/``. Exit status 0 when the plan was executed and validated, 1 when planning
 failed (``result.json`` still says why), 2 for bad input (one line on stderr, no traceback), 130
 when interrupted by Ctrl-C or SIGTERM (``result.json`` then has ``"interrupted": true`` and the
 finished stages).
@@ -47,6 +47,7 @@ from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
 from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.reports.animation import animate_plan
 from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
@@ -248,6 +249,8 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             result.applied_events,
             title=f"{scenario.name} - {label}, seed {cfg.seed} ({status})",
         )
+        if result.plan is not None:
+            animate_plan(scenario, result.plan, result.areas, run_dir / "plan.gif", result.applied_events)
     print_summary(scenario, result, wall_time)
     return EXIT_SUCCESS if result.success else EXIT_FAILED
 
