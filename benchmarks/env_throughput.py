@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from dcte_sb3.envs import scenario_env
 from dcte_sb3.world import load_scenario
 
 
@@ -39,10 +40,12 @@ def main() -> None:
     print("| env | robots | observation | steps/s |")
     print("|---|---|---|---|")
     for observation in ("onehot", "cell", "relative", "window"):
-        env = warehouse.single_robot_env(0, observation=observation, terminate_on_collision=False)
+        env = scenario_env(warehouse, "single", 0, observation=observation, terminate_on_collision=False)
         print(f"| SingleRobotGridEnv | 1 | {observation} | {measure(env, args.steps):,.0f} |")
         for n in (1, 3, 5):
-            env = warehouse.joint_env(list(range(n)), observation=observation, terminate_on_collision=False)
+            env = scenario_env(
+                warehouse, "joint", list(range(n)), observation=observation, terminate_on_collision=False
+            )
             print(f"| JointActionGridEnv | {n} | {observation} | {measure(env, args.steps):,.0f} |")
 
 

@@ -28,6 +28,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.config import load_group_config
+from dcte_sb3.envs import scenario_env
 from dcte_sb3.pipeline.individual import single_robot_budget
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.sum_tree import SumTree
@@ -81,7 +82,9 @@ def gradient_step_time(agent, steps: int = 800) -> None:
         model_agent = agent.copy()
         model_agent.model.policy_kwargs.optimizer_kwargs = {"fused": fused}
         options = env_options(model_agent)
-        env = make_vec_env(lambda options=options: room.single_robot_env(0, **options), n_envs=agent.n_envs, seed=0)
+        env = make_vec_env(
+            lambda options=options: scenario_env(room, "single", 0, **options), n_envs=agent.n_envs, seed=0
+        )
         model = model_factory(model_agent)(env=env, seed=0)
         model.learn(2000)
         model.set_logger(configure(None, []))
@@ -113,7 +116,9 @@ def throughput(agent, factories, total_timesteps: int, seeds: int = 4) -> None:
     names = list(factories)
     for seed in range(seeds):
         for name in names if seed % 2 == 0 else names[::-1]:
-            env = make_vec_env(lambda: paper3.single_robot_env(0, **env_options(agent)), n_envs=agent.n_envs, seed=seed)
+            env = make_vec_env(
+                lambda: scenario_env(paper3, "single", 0, **env_options(agent)), n_envs=agent.n_envs, seed=seed
+            )
             model = factories[name](env=env, seed=seed)
             start = time.perf_counter()
             model.learn(total_timesteps)
@@ -151,7 +156,7 @@ def solve_runs(scenario, agent, factory, seeds: int) -> tuple[list[int], int, in
         budget = single_robot_budget(agent, shortest)
         for seed in range(seeds):
             result = train_on_grid(
-                lambda robot=robot: scenario.single_robot_env(robot, **env_options(agent)),
+                lambda robot=robot: scenario_env(scenario, "single", robot, **env_options(agent)),
                 factory,
                 total_timesteps=budget,
                 n_envs=agent.n_envs,

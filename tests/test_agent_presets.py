@@ -2,6 +2,7 @@ import pytest
 
 from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
 from dcte_sb3.config import load_group_config
+from dcte_sb3.envs import scenario_env
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
 
@@ -20,7 +21,7 @@ def test_paper_preset_is_faithful():
 @pytest.mark.parametrize(("name", "algorithm"), [("paper", PERDQN), ("tuned", PERDQN), ("qrdqn", PERQRDQN)])
 def test_agent_presets_build_their_prioritized_learner(paper3, name, algorithm):
     agent = load_group_config("agent", name)
-    env = paper3.single_robot_env(0, **env_options(agent))
+    env = scenario_env(paper3, "single", 0, **env_options(agent))
     model = model_factory(agent)(env=env, seed=0)
     assert type(model) is algorithm and isinstance(model.replay_buffer, PrioritizedReplayBuffer)
     assert model.batch_size == 32
@@ -34,7 +35,7 @@ def test_unknown_preset_names_the_available_ones():
 def test_training_with_early_stopping_finds_the_shortest_path(paper3):
     agent = load_group_config("agent", "tuned")
     result = train_on_grid(
-        lambda: paper3.single_robot_env(2, **env_options(agent)),
+        lambda: scenario_env(paper3, "single", 2, **env_options(agent)),
         model_factory(agent),
         total_timesteps=agent.single_robot_timesteps,
         n_envs=agent.n_envs,

@@ -11,6 +11,7 @@ from dcte_sb3.envs import (
     SpaceTimeReservations,
     encode_joint_action,
     path_footprint,
+    scenario_env,
 )
 
 UP, DOWN, LEFT, RIGHT, STOP = range(5)
@@ -34,7 +35,7 @@ def single(grid=None, start=(0, 0), goal=(0, 3), **options):
 )
 def test_envs_pass_gymnasium_and_sb3_checkers(paper3, observation, time_feature):
     options = {"observation": observation, "time_feature": time_feature, "reward_shaping": True}
-    for env in (paper3.single_robot_env(1, **options), paper3.joint_env([0, 2], **options)):
+    for env in (scenario_env(paper3, "single", 1, **options), scenario_env(paper3, "joint", [0, 2], **options)):
         gymnasium_check_env(env, skip_render_check=False)
         sb3_check_env(env, warn=True)
 
@@ -48,12 +49,12 @@ def test_registered_ids_make_the_envs(paper3):
 
 def test_observation_shapes(paper3):
     cells = paper3.grid.size
-    assert paper3.single_robot_env(0).observation_space.shape == (cells,)
-    assert paper3.joint_env().observation_space.shape == (3 * cells,)
-    assert paper3.joint_env(observation="relative").observation_space.shape == (6,)
-    window = paper3.joint_env([0, 1], observation="window", observation_kwargs={"radius": 1})
+    assert scenario_env(paper3, "single", 0).observation_space.shape == (cells,)
+    assert scenario_env(paper3, "joint").observation_space.shape == (3 * cells,)
+    assert scenario_env(paper3, "joint", observation="relative").observation_space.shape == (6,)
+    window = scenario_env(paper3, "joint", [0, 1], observation="window", observation_kwargs={"radius": 1})
     assert window.observation_space.shape == (2 * (3 * 9 + 2),)
-    assert paper3.single_robot_env(0, time_feature=True).observation_space.shape == (cells + 1,)
+    assert scenario_env(paper3, "single", 0, time_feature=True).observation_space.shape == (cells + 1,)
 
 
 def test_relative_observation_is_goal_minus_position():
@@ -222,8 +223,8 @@ def test_cell_observation_is_onehot_as_the_network_sees_it(paper3):
     from stable_baselines3.common.preprocessing import preprocess_obs
 
     for make in (
-        lambda o: paper3.single_robot_env(1, observation=o),
-        lambda o: paper3.joint_env([0, 2], observation=o),
+        lambda o: scenario_env(paper3, "single", 1, observation=o),
+        lambda o: scenario_env(paper3, "joint", [0, 2], observation=o),
     ):
         cell, onehot = make("cell"), make("onehot")
         observations = [cell.reset(seed=0)[0]], [onehot.reset(seed=0)[0]]
@@ -232,9 +233,9 @@ def test_cell_observation_is_onehot_as_the_network_sees_it(paper3):
             observations[1].append(onehot.step(action)[0])
         seen = preprocess_obs(th.as_tensor(np.array(observations[0])), cell.observation_space)
         np.testing.assert_array_equal(seen.numpy(), np.array(observations[1]))
-    assert paper3.single_robot_env(0, observation="cell").observation_space == gym.spaces.Discrete(100)
+    assert scenario_env(paper3, "single", 0, observation="cell").observation_space == gym.spaces.Discrete(100)
     with pytest.raises(ValueError, match="no time feature"):
-        paper3.single_robot_env(0, observation="cell", time_feature=True)
+        scenario_env(paper3, "single", 0, observation="cell", time_feature=True)
 
 
 def test_episode_ends_when_all_robots_arrive():
@@ -302,8 +303,8 @@ def test_path_footprint_with_margin():
 def test_exact_shaping_telescopes(paper3):
     """With shaping_gamma = gamma the discounted shaping sum is gamma**T * Phi(s_T) - Phi(s_0)."""
     gamma = 0.9
-    env = paper3.single_robot_env(0, reward_shaping=True, shaping_gamma=gamma)
-    plain = paper3.single_robot_env(0)
+    env = scenario_env(paper3, "single", 0, reward_shaping=True, shaping_gamma=gamma)
+    plain = scenario_env(paper3, "single", 0)
     env.reset(seed=0)
     plain.reset(seed=0)
     rng = np.random.default_rng(1)
@@ -326,7 +327,7 @@ def test_exact_shaping_telescopes(paper3):
 
 
 def test_progress_shaping_is_plus_minus_one_per_step(paper3):
-    env = paper3.single_robot_env(0, reward_shaping=True)
+    env = scenario_env(paper3, "single", 0, reward_shaping=True)
     env.reset(seed=0)
     assert env.step(DOWN)[1] == 1.0  # one step closer, free move
     env.reset(seed=0)
@@ -337,7 +338,7 @@ def test_progress_shaping_is_plus_minus_one_per_step(paper3):
 
 
 def test_shaping_in_the_joint_env_sums_over_robots(paper3):
-    env = paper3.joint_env([0, 2], reward_shaping=True)
+    env = scenario_env(paper3, "joint", [0, 2], reward_shaping=True)
     env.reset(seed=0)
     # robot 1 down (closer), robot 3 up from (4, 0) (farther): +1 - 1
     assert env.step(joint(DOWN, UP))[1] == 0.0
@@ -381,10 +382,35 @@ def test_invalid_action_is_refused():
 
 
 def test_render_modes(paper3):
-    text = paper3.joint_env(render_mode="ansi")
+    text = scenario_env(paper3, "joint", render_mode="ansi")
     text.reset(seed=0)
     frame = text.render()
     assert frame.splitlines()[0] == "....1....." and "t=0" in frame
-    image = paper3.joint_env(render_mode="rgb_array")
+    image = scenario_env(paper3, "joint", render_mode="rgb_array")
     image.reset(seed=0)
     assert image.render().shape == (120, 120, 3)
+
+
+def test_scenario_env_builds_every_kind_for_a_robot_subset(paper3):
+    assert scenario_env(paper3, "single", 2).goals.tolist() == [list(paper3.robots[2].goal)]
+    assert scenario_env(paper3, "joint", [0, 2]).action_space == gym.spaces.Discrete(25)
+    parallel = scenario_env(paper3, "parallel", (1, 2), observation="cell")
+    assert parallel.possible_agents == ["robot_1", "robot_2"]
+    assert parallel.core.starts.tolist() == [list(paper3.robots[1].start), list(paper3.robots[2].start)]
+    with pytest.raises(ValueError, match="unknown env kind 'pettingzoo'; choose one of single, joint, parallel"):
+        scenario_env(paper3, "pettingzoo")
+    with pytest.raises(ValueError, match="a single-robot env takes one robot, got 3"):
+        scenario_env(paper3, "single")
+    with pytest.raises(IndexError, match="has robots 0..2, not 3"):
+        scenario_env(paper3, "joint", [0, 3])
+
+
+def test_the_world_layer_does_not_import_the_envs():
+    import ast
+    from pathlib import Path
+
+    for source in Path(dcte_sb3.__file__).parent.joinpath("world").rglob("*.py"):
+        for node in ast.walk(ast.parse(source.read_text())):
+            if isinstance(node, ast.ImportFrom | ast.Import):
+                names = [node.module or ""] if isinstance(node, ast.ImportFrom) else [a.name for a in node.names]
+                assert not any(name.startswith("dcte_sb3.envs") for name in names), source

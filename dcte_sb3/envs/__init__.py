@@ -9,6 +9,7 @@ from dcte_sb3.envs.codec import (
     encode_joint_action,
     encode_joint_actions,
 )
+from dcte_sb3.envs.factory import ENV_KINDS, scenario_env
 from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.joint_action import JointActionGridEnv
@@ -29,6 +30,7 @@ for _env_id, _entry_point in ENV_IDS.items():
 
 __all__ = [
     "ENCODERS",
+    "ENV_KINDS",
     "ENV_IDS",
     "GoalConditionedGridEnv",
     "GridLayout",
@@ -44,4 +46,5 @@ __all__ = [
     "encode_joint_actions",
     "parallel_env",
     "path_footprint",
+    "scenario_env",
 ]

@@ -24,10 +24,10 @@ arrives at its goal), and it keeps its cell, so the others must pass around it o
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import yaml
@@ -35,9 +35,6 @@ import yaml
 from dcte_sb3.world.errors import ScenarioError
 from dcte_sb3.world.grid import UNREACHABLE, Cell, as_grid, distance_map, grid_to_rows, in_bounds
 from dcte_sb3.world.movingai import MovingAIAgent, parse_map, parse_scen, read_text
-
-if TYPE_CHECKING:
-    from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv
 
 BUNDLED_DIR = Path(__file__).with_name("scenarios")
 YAML_FREE = frozenset(".")
@@ -102,25 +99,6 @@ class Scenario:
             "robots": [{"start": list(r.start), "goal": list(r.goal)} for r in self.robots],
             "events": [{"t": e.t, "block": [list(c) for c in e.cells]} for e in self.events],
         }
-
-    def single_robot_env(self, robot: int, **options: Any) -> SingleRobotGridEnv:
-        """A :class:`~dcte_sb3.envs.SingleRobotGridEnv` for robot ``robot`` (0-based) alone."""
-        from dcte_sb3.envs import SingleRobotGridEnv
-
-        chosen = self._robot(robot)
-        return SingleRobotGridEnv(self.grid, chosen.start, chosen.goal, **options)
-
-    def joint_env(self, robots: Sequence[int] | None = None, **options: Any) -> JointActionGridEnv:
-        """A :class:`~dcte_sb3.envs.JointActionGridEnv` for a subset of robots (default: all)."""
-        from dcte_sb3.envs import JointActionGridEnv
-
-        chosen = [self._robot(i) for i in (range(self.n_robots) if robots is None else robots)]
-        return JointActionGridEnv(self.grid, [r.start for r in chosen], [r.goal for r in chosen], **options)
-
-    def _robot(self, index: int) -> Robot:
-        if not 0 <= index < self.n_robots:
-            raise IndexError(f"scenario {self.name!r} has robots 0..{self.n_robots - 1}, not {index}")
-        return self.robots[index]
 
 
 def make_scenario(
