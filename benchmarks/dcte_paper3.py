@@ -26,6 +26,7 @@ from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.cli.run import EXIT_SUCCESS  # noqa: F401  (registers the config resolvers)
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.pipeline.workers import LocalWorkers
 from dcte_sb3.reports.results import lower_bound
 
 
@@ -51,7 +52,7 @@ def main() -> None:
                 )
             pipeline = instantiate(cfg.pipeline, _convert_="all")
             executor = instantiate(cfg.tracker, _convert_="all")
-            context = RunContext(agent=cfg.agent, seed=seed, n_jobs=int(cfg.n_jobs))
+            context = RunContext(agent=cfg.agent, seed=seed, workers=LocalWorkers(int(cfg.n_jobs)))
             started = time.perf_counter()
             result = pipeline.run(scenario, context, executor)
             seconds = time.perf_counter() - started

@@ -7,10 +7,11 @@ defaults:
   - agent: tuned
   - pipeline: dcte
   - tracker: grid
+  - workers: local
   - _self_
 
 seed: 0
-n_jobs: 2              # worker processes for stage 1 (one torch thread each)
+n_jobs: 2              # local worker processes for stages 1 and 3 (one torch thread each)
 progress_bar: true     # SB3's progress bar for each training (stage 1 only when n_jobs is 1)
 plot: true             # write plan.png
 time_limit_s: null     # wall-clock budget of the whole run in seconds; past it the run stops
@@ -35,5 +36,5 @@ hydra:
       _target_: dcte_sb3.cli.status.SweepExitStatus
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
-    # the scenario by its name: a path's slashes would make nested directories
-    subdir: ${hydra.job.num}_${dcte.scenario_dir:${scenario}}_${hydra.job.override_dirname}
+    # the scenario by its name, and group overrides' slashes as dots: slashes would nest directories
+    subdir: ${hydra.job.num}_${dcte.scenario_dir:${scenario}}_${dcte.dir_name:${hydra.job.override_dirname}}

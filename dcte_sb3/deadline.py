@@ -21,18 +21,19 @@ class TimeLimitReached(Exception):
 
 @dataclass(frozen=True)
 class Deadline:
-    """When a run's wall-clock budget ends. The clock is ``time.monotonic``, which forked
-    stage-1 workers share with the process that started the run."""
+    """When a run's wall-clock budget ends. The clock is ``time.time``, which forked workers
+    share with the process that started the run, and Ray tasks on other machines to within
+    their clock synchronisation (``time.monotonic`` is per machine)."""
 
     limit_s: float
     ends_at: float
 
     @classmethod
     def after(cls, limit_s: float) -> Deadline:
-        return cls(float(limit_s), time.monotonic() + float(limit_s))
+        return cls(float(limit_s), time.time() + float(limit_s))
 
     def remaining_s(self) -> float:
-        return self.ends_at - time.monotonic()
+        return self.ends_at - time.time()
 
     def passed(self) -> bool:
         return self.remaining_s() <= 0.0

@@ -302,13 +302,13 @@ def test_resume_refuses_what_it_cannot_continue(tmp_path):
         text=True,
         timeout=120,
     )
-    assert completed.returncode == 2 and "only progress_bar, plot, n_jobs may change" in completed.stderr
+    assert completed.returncode == 2 and "only progress_bar, plot, n_jobs, workers may change" in completed.stderr
     assert json.loads((run_dir / "result.json").read_text())["success"]  # untouched
 
 
-@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+@pytest.mark.parametrize("launcher", ["basic", "joblib", "submitit_local"])
 def test_a_sweep_exits_with_its_worst_jobs_status(tmp_path, launcher):
-    """Also with joblib, whose jobs run in worker processes the parent cannot read codes from."""
+    """Also with joblib and submitit, whose jobs run in processes the parent cannot read codes from."""
     (tmp_path / "case.yaml").write_text("map: |\n  ....\nrobots:\n  - {start: [0, 0], goal: [0, 3]}\n")
 
     def sweep(name, *overrides):
@@ -320,7 +320,9 @@ def test_a_sweep_exits_with_its_worst_jobs_status(tmp_path, launcher):
 
     good = sweep("good", f"scenario.path={tmp_path / 'case.yaml'}", "seed=0,1")
     assert good.returncode == 0, good.stderr
-    assert sorted((tmp_path / "good").rglob("exit_status"))[0].read_text() == "0\n"
+    assert [path.read_text() for path in sorted((tmp_path / "good").rglob("exit_status"))] == ["0\n", "0\n"]
+    results = [json.loads(path.read_text()) for path in sorted((tmp_path / "good").rglob("result.json"))]
+    assert [(result["seed"], result["success"]) for result in results] == [(0, True), (1, True)]
     mixed = sweep("mixed", f"scenario.path={tmp_path / 'case.yaml'},{tmp_path / 'absent.yaml'}")
     assert mixed.returncode == 2, mixed.stderr
 

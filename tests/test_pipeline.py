@@ -20,7 +20,7 @@ from dcte_sb3.world import ObstacleEvent, make_scenario
 
 @pytest.fixture
 def context():
-    return RunContext(agent=load_group_config("agent", "tuned"), seed=0, n_jobs=1)
+    return RunContext(agent=load_group_config("agent", "tuned"), seed=0)
 
 
 def astar_plan(scenario):

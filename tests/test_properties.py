@@ -93,7 +93,7 @@ def _learned_context():
     # small budgets: the property is about what is reported, not about how well it learns
     agent.single_robot_timesteps, agent.single_robot_timesteps_per_step = 3000, 0
     agent.joint_timesteps = 6000
-    return RunContext(agent=agent, seed=0, n_jobs=1)
+    return RunContext(agent=agent, seed=0)
 
 
 LEARNED_STAGE_1 = {

@@ -65,6 +65,15 @@ def _scenario_dir(scenario: DictConfig) -> str:
 OmegaConf.register_new_resolver("dcte.scenario_dir", _scenario_dir, replace=True)
 
 
+def _dir_name(text: str) -> str:
+    """``text`` as one directory name: a group override's slash (``pipeline/replan=...``)
+    would otherwise nest a sweep job's directory."""
+    return str(text).replace("/", ".")
+
+
+OmegaConf.register_new_resolver("dcte.dir_name", _dir_name, replace=True)
+
+
 def _run_dir(resume, new: str) -> str:
     """resume=<run dir> runs in that directory (see conf/config.yaml's hydra.run.dir)."""
     return str(resume) if resume else new
@@ -78,7 +87,7 @@ def _hydra_subdir(resume) -> str:
 OmegaConf.register_new_resolver("dcte.run_dir", _run_dir, replace=True)
 OmegaConf.register_new_resolver("dcte.hydra_subdir", _hydra_subdir, replace=True)
 # Settings a resumed run may change: they do not change what the stages compute.
-RESUME_OVERRIDABLE = ("progress_bar", "plot", "n_jobs")
+RESUME_OVERRIDABLE = ("progress_bar", "plot", "n_jobs", "workers")
 
 
 class BadInput(Exception):
@@ -145,6 +154,8 @@ def resume_config(cfg: DictConfig, run_dir: Path, task_overrides: list[str]) -> 
     resumed = OmegaConf.load(saved)
     for key in RESUME_OVERRIDABLE:
         resumed[key] = cfg[key]
+    # The worker group is a config group: its choice in the new command, not the saved one.
+    resumed.workers = cfg.workers
     resumed.resume = str(run_dir)
     return resumed
 
@@ -170,11 +181,12 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     scenario = _instantiate(cfg.scenario, "scenario")
     pipeline = _instantiate(cfg.pipeline, "pipeline")
     executor = _instantiate(cfg.tracker, "tracker")
+    workers = _instantiate(cfg.workers, "workers")
     (run_dir / "models").mkdir(parents=True, exist_ok=True)
     context = RunContext(
         agent=cfg.agent,
         seed=int(cfg.seed),
-        n_jobs=int(cfg.n_jobs),
+        workers=workers,
         run_dir=run_dir,
         progress_bar=cfg.progress_bar,
         cache=StageCache(run_dir / CACHE_DIR),
@@ -228,6 +240,8 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         result = PipelineResult(False, None, finished, failure=f"internal error: {error!r}")
         write_result(run_dir, record(result, error=traceback.format_exc()))
         raise
+    finally:
+        workers.close()
     wall_time = time.perf_counter() - started
     write_result(
         run_dir,

@@ -4,7 +4,7 @@
 2. :func:`detect_conflicts`, :func:`cluster_conflicts` and :func:`split_cluster` (central, not
    swappable: they are exact) into groups of at most ``max_robots`` robots
 3. ``replan(problem, plan, group, conflicts, context, round_name=...)`` -> :class:`Replan`, the
-   groups of a round side by side in ``n_jobs`` workers
+   groups of a round side by side in the run's workers
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
@@ -37,7 +37,6 @@ from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import Replan
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
-from dcte_sb3.pipeline.workers import run_jobs
 
 
 @dataclass
@@ -144,10 +143,10 @@ class DCTEPipeline(Pipeline):
         context: RunContext,
         round_name: str,
     ) -> list[Replan]:
-        """Stage 3 for every group of a round, in ``context.n_jobs`` workers.
+        """Stage 3 for every group of a round, in the run's workers (``context.workers``).
 
         Every group replans against the round's plan, whatever the order or the number of
-        workers, so the result does not depend on ``n_jobs``; conflicts between the new
+        workers, so the result does not depend on the workers; conflicts between the new
         segments of two groups are the next round's. Finished groups are read from the run's
         cache when a resumed run has done them.
         """
@@ -163,14 +162,15 @@ class DCTEPipeline(Pipeline):
                 replans[job.index] = _decode_replan(entry)
         pending = [job for job in jobs if job.index not in replans]
         # Workers write no cache (this process does, as results come in) and show no progress bars.
-        worker_context = replace(context, cache=None, progress_bar=context.progress_bar and context.n_jobs == 1)
+        in_process = context.workers.runs_in_process
+        worker_context = replace(context, cache=None, progress_bar=context.progress_bar and in_process)
 
         def finished(job: _GroupJob, replan: Replan) -> None:
             replans[job.index] = replan
             if context.cache is not None:
                 context.cache.store(keys[job.index], _encode_replan(replan))
 
-        run_jobs(functools.partial(_replan_group, worker_context), pending, context.n_jobs, finished)
+        context.workers.run(functools.partial(_replan_group, worker_context), pending, finished, context.run_dir)
         return [replans[job.index] for job in jobs]
 
     def _cache_key(self, job: _GroupJob, context: RunContext) -> str:

@@ -1,7 +1,7 @@
 """Stage 1 of DCTE: every robot plans its own path, ignoring the others (decentralized).
 
 ``learn_individual_paths`` trains one PERDQN per robot in :class:`SingleRobotGridEnv`, in
-``n_jobs`` worker processes (:mod:`dcte_sb3.pipeline.workers`); the greedy rollout is the path.
+the run's workers (:mod:`dcte_sb3.pipeline.workers`); the greedy rollout is the path.
 ``astar_individual_paths`` is the classical reference with the same interface.
 """
 
@@ -21,7 +21,6 @@ from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.workers import run_jobs
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world.grid import Cell, distance_map
@@ -123,7 +122,7 @@ def learn_individual_paths(
                 tensorboard_log=context.tensorboard_dir,
                 tb_log_name=name,
                 model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
-                progress_bar=context.progress_bar and context.n_jobs == 1,
+                progress_bar=context.progress_bar and context.workers.runs_in_process,
                 deadline=context.deadline,
             )
         )
@@ -145,7 +144,7 @@ def learn_individual_paths(
             robot, path, steps, seconds = result
             cache.store(keys[robot], {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds})
 
-    run_jobs(_learn_one, jobs, context.n_jobs, finished)
+    context.workers.run(_learn_one, jobs, finished, context.run_dir)
     env_steps = 0
     per_robot = {}
     for robot, path, steps, seconds in sorted(results, key=lambda result: result[0]):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -10,6 +10,7 @@ from omegaconf import DictConfig
 
 from dcte_sb3.deadline import Deadline
 from dcte_sb3.pipeline.cache import StageCache
+from dcte_sb3.pipeline.workers import LocalWorkers, Workers
 from dcte_sb3.world.grid import Cell
 from dcte_sb3.world.scenario import DEFAULT_CELL_SIZE_M, Scenario
 
@@ -42,13 +43,13 @@ class PlanningProblem:
 
 @dataclass(frozen=True)
 class RunContext:
-    """What a run hands every stage: the agent config, seed, parallelism, where to write, the
+    """What a run hands every stage: the agent config, seed, its workers, where to write, the
     cache of finished stage outputs (``None``: compute everything), and the run's deadline
     (``None``: no time limit), which stages check at their safe points."""
 
     agent: DictConfig
     seed: int = 0
-    n_jobs: int = 1
+    workers: Workers = field(default_factory=LocalWorkers)
     run_dir: FilePath | None = None
     progress_bar: bool = False
     cache: StageCache | None = None

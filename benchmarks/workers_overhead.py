@@ -1,0 +1,125 @@
+"""The cost of ``workers=ray`` against ``workers=local`` (issue 13), paired in one run.
+
+    python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16]
+
+Each pair runs the same ``dcte-run`` twice, local first and then Ray (the order alternates
+between pairs), and reads the pipeline's wall time from ``result.json``. The Ray run's wall
+time includes starting a local Ray in the run; Ray's start-up is also measured on its own (``ray.init``
+and one trivial task's round trip) and printed apart, with the overhead it leaves. Peak memory
+is the largest sum of the resident memory of the run's whole process tree (the run, its
+workers, Ray's raylet and workers), sampled every 0.2 s. Target: at most 10 % overhead at 16
+robots. Both backends must give the same paths; the script says if not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+CASES = {
+    "paper3": [],
+    "room16": ["scenario=movingai", "scenario.path=movingai/room-32-32-4-even-1.scen", "scenario.num_robots=16"],
+}
+BACKENDS = {"local": ["workers=local", "n_jobs=2"], "ray": ["workers=ray", "workers.num_cpus=2"]}
+
+
+def tree_rss_mb(root: int) -> float:
+    """Resident memory of ``root`` and all its descendants, from /proc."""
+    children: dict[int, list[int]] = {}
+    rss: dict[int, int] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            status = Path(f"/proc/{entry}/status").read_text()
+        except OSError:
+            continue
+        fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+        pid, parent = int(entry), int(fields.get("PPid", "0").strip())
+        children.setdefault(parent, []).append(pid)
+        rss[pid] = int(fields.get("VmRSS", "0 kB").split()[0])
+    total, stack = 0, [root]
+    while stack:
+        pid = stack.pop()
+        total += rss.get(pid, 0)
+        stack += children.get(pid, [])
+    return total / 1024
+
+
+def timed_run(overrides: list[str], run_dir: Path) -> tuple[dict, float]:
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "plot=false", "progress_bar=false"]
+    process = subprocess.Popen([*command, *overrides], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    peak = 0.0
+    stop = threading.Event()
+
+    def sample() -> None:
+        nonlocal peak
+        while not stop.is_set():
+            peak = max(peak, tree_rss_mb(process.pid))
+            time.sleep(0.2)
+
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    _, stderr = process.communicate()
+    stop.set()
+    sampler.join()
+    if process.returncode != 0:
+        raise SystemExit(f"{' '.join(overrides)} failed ({process.returncode}): {stderr.strip()[-500:]}")
+    return json.loads((run_dir / "result.json").read_text()), peak
+
+
+def ray_startup_s() -> float:
+    code = (
+        "import time, ray\n"
+        "t = time.perf_counter()\n"
+        "ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level='ERROR')\n"
+        "ray.get(ray.remote(lambda: 1).remote())\n"
+        "print(time.perf_counter() - t)\n"
+    )
+    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=3)
+    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    args = parser.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    startups = [ray_startup_s() for _ in range(3)]
+    startup = statistics.median(startups)
+    print(f"Ray start-up (ray.init + one task), median of 3: {startup:.2f} s\n")
+    print("| case | pair | local s | ray s | ray / local | ray minus start-up / local | peak MB local | peak MB ray |")
+    print("|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as scratch:
+        for case in args.cases:
+            ratios, net = [], []
+            for pair in range(args.pairs):
+                order = ["local", "ray"] if pair % 2 == 0 else ["ray", "local"]
+                outcome = {}
+                for backend in order:
+                    run_dir = Path(scratch) / f"{case}_{pair}_{backend}"
+                    outcome[backend] = timed_run([*CASES[case], *BACKENDS[backend]], run_dir)
+                (local, local_peak), (ray, ray_peak) = outcome["local"], outcome["ray"]
+                if local["paths"] != ray["paths"]:
+                    print(f"| {case} | {pair} | the two backends gave different paths |")
+                local_s, ray_s = local["wall_time_s"], ray["wall_time_s"]
+                ratios.append(ray_s / local_s)
+                net.append((ray_s - startup) / local_s)
+                print(
+                    f"| {case} | {pair} | {local_s:.1f} | {ray_s:.1f} | {ratios[-1]:.3f} | {net[-1]:.3f} "
+                    f"| {local_peak:,.0f} | {ray_peak:,.0f} |"
+                )
+            print(f"| {case} | median | | | {statistics.median(ratios):.3f} | {statistics.median(net):.3f} | | |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,108 @@
+"""workers=ray: the same paths as workers=local, files back in the run directory, interruption
+and resume across backends. Skipped only where Ray cannot be installed (make test installs it)."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from dcte_sb3.pipeline.ray_workers import MARKER, RayWorkers, call_and_collect
+
+ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'dcte_sb3[ray]')")
+
+
+def dcte_run(run_dir, *overrides, timeout=300):
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", "plot=false"]
+    return subprocess.run([*command, *overrides], capture_output=True, text=True, timeout=timeout)
+
+
+def write_model(job):
+    directory, name = job
+    (directory / "models").mkdir(parents=True, exist_ok=True)
+    (directory / "models" / name).write_bytes(b"weights")
+    return name.upper()
+
+
+def test_a_task_sends_back_its_files_only_where_it_does_not_share_the_run_directory(tmp_path):
+    (tmp_path / MARKER).write_text("token-of-this-run")
+    assert call_and_collect(write_model, (tmp_path, "a.zip"), str(tmp_path), "token-of-this-run") == ("A.ZIP", {})
+    # another node: no marker with this run's token there, so the files travel with the result
+    elsewhere = tmp_path / "node2"
+    result, files = call_and_collect(write_model, (elsewhere, "b.zip"), str(elsewhere), "token-of-this-run")
+    assert result == "B.ZIP" and files == {"models/b.zip": b"weights"}
+
+
+def test_bad_ray_settings_are_refused():
+    with pytest.raises(ValueError, match="workers.address must be null, auto or a ray:// URL"):
+        RayWorkers(address="localhost:6379")
+    with pytest.raises(ValueError, match="num_cpus_per_task must be positive"):
+        RayWorkers(num_cpus_per_task=0)
+
+
+def test_importing_the_package_does_not_import_ray():
+    code = "import sys, dcte_sb3, dcte_sb3.pipeline.ray_workers; assert 'ray' not in sys.modules"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).returncode == 0
+
+
+@pytest.fixture(scope="module")
+def local_reference(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("local") / "run"
+    completed = dcte_run(run_dir, "workers=local", "n_jobs=2")
+    assert completed.returncode == 0, completed.stderr
+    return json.loads((run_dir / "result.json").read_text())
+
+
+@pytest.mark.slow
+def test_workers_ray_gives_the_paths_of_workers_local_and_its_files_land_in_the_run_dir(tmp_path, local_reference):
+    run_dir = tmp_path / "run"
+    completed = dcte_run(run_dir, "workers=ray", "workers.num_cpus=2")
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    for key in ("paths", "sum_of_costs", "env_steps", "collision_areas"):
+        assert result[key] == local_reference[key], key
+    stage3 = [stage for stage in result["stages"] if stage["name"] == "joint_replanning"]
+    assert stage3, "paper3 needs a joint replanning, so both stages ran on Ray"
+    assert {path.name for path in (run_dir / "models").glob("*.zip")} >= {f"stage1_robot{r}.zip" for r in (1, 2, 3)}
+    assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))
+    assert len(list((run_dir / "cache").glob("stage1_robot*.json"))) == 3
+    assert not (run_dir / MARKER).exists()
+
+
+@pytest.mark.slow
+def test_a_ray_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, local_reference):
+    run_dir = tmp_path / "run"
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false"]
+    process = subprocess.Popen(
+        [*command, "plot=false", "workers=ray", "workers.num_cpus=2", "workers.max_in_flight=1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 180
+    while not list((run_dir / "cache").glob("stage1_robot*.json")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    interrupted = json.loads((run_dir / "result.json").read_text())
+    assert interrupted["interrupted"] is True and not interrupted["success"]
+
+    resumed = subprocess.run(
+        [sys.executable, "-m", "dcte_sb3.cli.run", f"resume={run_dir}", "workers=local", "progress_bar=false"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["resumed"] is True and result["stages"][0]["resumed_robots"]
+    assert result["paths"] == local_reference["paths"]
+
+
+def test_a_bad_worker_address_is_bad_input(tmp_path):
+    completed = dcte_run(tmp_path / "run", "workers=ray", "workers.address=localhost")
+    assert completed.returncode == 2
+    assert completed.stderr.strip() == "dcte-run: workers.address must be null, auto or a ray:// URL, got 'localhost'"
