@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from dcte_sb3.envs.grid_world import ROBOT_COLOURS
 from dcte_sb3.pipeline.conflicts import positions_over_time
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.world.scenario import ObstacleEvent, Scenario
@@ -23,26 +24,15 @@ FREE, OBSTACLE, NEW_OBSTACLE, AREA, GRID_LINE, TEXT = range(6)
 ROBOT_BASE = 8
 N_COLOURS = 10
 BASE_COLOURS = [(245, 245, 245), (60, 60, 60), (140, 80, 40), (250, 225, 120), (215, 215, 215), (0, 0, 0)]
-ROBOT_COLOURS = [
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-    (227, 119, 194),
-    (127, 127, 127),
-    (188, 189, 34),
-    (23, 190, 207),
-]
 #: Frames in all beyond which no in-between frames are drawn.
 MAX_SMOOTH_FRAMES = 240
 
 
 def _palette() -> list[int]:
     colours = BASE_COLOURS + [(0, 0, 0)] * (ROBOT_BASE - len(BASE_COLOURS))
-    colours += ROBOT_COLOURS  # robots
-    colours += [tuple((c + 2 * 255) // 3 for c in colour) for colour in ROBOT_COLOURS]  # their trails
+    robots = [tuple(int(c) for c in colour) for colour in ROBOT_COLOURS]
+    colours += robots
+    colours += [tuple((c + 2 * 255) // 3 for c in colour) for colour in robots]  # their trails
     return [value for colour in colours for value in colour] + [0] * (768 - 3 * len(colours))
 
 
