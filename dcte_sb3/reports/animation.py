@@ -22,7 +22,7 @@ from dcte_sb3.world.scenario import ObstacleEvent, Scenario
 
 FREE, OBSTACLE, NEW_OBSTACLE, AREA, GRID_LINE, TEXT = range(6)
 ROBOT_BASE = 8
-N_COLOURS = 10
+N_COLOURS = len(ROBOT_COLOURS)
 BASE_COLOURS = [(245, 245, 245), (60, 60, 60), (140, 80, 40), (250, 225, 120), (215, 215, 215), (0, 0, 0)]
 #: Frames in all beyond which no in-between frames are drawn.
 MAX_SMOOTH_FRAMES = 240
