@@ -41,6 +41,8 @@ VARIANTS = {
     },
     "window, parked": {"joint_env": {"observation": "window", "park_at_goal": True}},
     "window (tuned)": {},
+    # per-robot utilities plus pairwise terms, summed into the joint values (dcte_sb3.rl.factored)
+    "factored": {"joint_model": {"policy": "FactoredMlpPolicy"}},
 }
 
 

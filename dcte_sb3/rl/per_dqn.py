@@ -6,6 +6,7 @@ import torch as th
 from stable_baselines3 import DQN
 from torch.nn import functional as F
 
+from dcte_sb3.rl.factored import FactoredDQNPolicy
 from dcte_sb3.rl.prioritized import PrioritizedOffPolicy
 
 
@@ -25,7 +26,12 @@ class PERDQN(PrioritizedOffPolicy, DQN):
 
     Logged beside DQN's ``train/loss``: ``train/beta``, ``train/mean_priority`` and
     ``train/td_error`` (mean absolute TD error of the sampled batches).
+
+    Besides DQN's policies it knows ``"FactoredMlpPolicy"``
+    (:class:`~dcte_sb3.rl.factored.FactoredDQNPolicy`) for joint actions of several robots.
     """
+
+    policy_aliases = {**DQN.policy_aliases, "FactoredMlpPolicy": FactoredDQNPolicy}
 
     def _per_sample_loss(self, replay_data, discounts) -> tuple[th.Tensor, th.Tensor]:
         """DQN's Huber loss per sample, and its absolute TD error as the priority."""
