@@ -63,7 +63,7 @@ def main() -> None:
                 seed=robot,
                 check_freq=int(agent.early_stopping.check_freq),
                 patience=agent.early_stopping.patience,
-                shortest_steps=shortest,
+                lowest_cost=shortest,
             )
             first = result.first_success_step
             ratio = None if first is None else first / (500 * shortest + 2000)

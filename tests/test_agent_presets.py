@@ -52,3 +52,16 @@ def test_the_qrdqn_preset_is_the_tuned_one_but_for_its_learner():
     tuned, qrdqn = load_group_config("agent", "tuned"), load_group_config("agent", "qrdqn")
     assert qrdqn.model._target_ == "dcte_sb3.PERQRDQN" and qrdqn.model.policy_kwargs.n_quantiles == 25
     assert qrdqn.model.learning_rate == tuned.model.learning_rate and qrdqn.joint_env == tuned.joint_env
+
+
+def test_a_joint_rollout_improves_by_its_sum_of_costs_not_only_its_makespan():
+    """With several robots the makespan is the slowest robot's: a detour of another robot must
+    still count against the plan (it cost paper3 seed 15 the optimum)."""
+    from dcte_sb3.rl.callbacks import GreedyRollout, _better
+
+    arrive = [(0, 0), (0, 1), (0, 2), (0, 3)]  # robot 1 takes 3 steps in every plan
+    straight = GreedyRollout([[a, b] for a, b in zip(arrive, [(5, 0), (5, 1), (5, 2), (5, 2)])], True, False)
+    detour = GreedyRollout([[a, b] for a, b in zip(arrive, [(5, 0), (4, 0), (4, 1), (5, 1)])], True, False)
+    assert (straight.steps, detour.steps) == (3, 3)
+    assert (straight.cost, detour.cost) == (3 + 2, 3 + 3)
+    assert _better(straight, detour) and not _better(detour, straight) and not _better(straight, straight)

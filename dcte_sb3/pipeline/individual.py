@@ -87,7 +87,7 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
         progress_bar=job.progress_bar,
         model_path=job.model_path,
         deadline=job.deadline,
-        shortest_steps=job.shortest,
+        lowest_cost=job.shortest,
     )
     path = tuple(result.best.path()) if result.best is not None else None
     return job.robot, path, result.env_steps, result.wall_time_s

@@ -179,8 +179,8 @@ def replan_jointly(
         details["attempts"].append(record)
         make_env = functools.partial(window_env, problem, plan, area, options, confirmed_paths_as, safety_margin)
         try:
-            # no joint plan is shorter than the longest of the robots' own shortest paths
-            shortest_steps = int(make_env().shortest_distances.max())
+            # no joint plan costs less than the sum of the robots' own shortest paths
+            lowest_cost = int(make_env().shortest_distances.sum())
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
             continue
@@ -200,7 +200,7 @@ def replan_jointly(
             progress_bar=context.progress_bar,
             model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
             deadline=context.deadline,
-            shortest_steps=shortest_steps,
+            lowest_cost=lowest_cost,
         )
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}

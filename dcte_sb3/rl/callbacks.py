@@ -30,6 +30,19 @@ class GreedyRollout:
     def steps(self) -> int:
         return len(self.positions) - 1
 
+    @property
+    def cost(self) -> int:
+        """Sum over robots of the step from which each stays on its final cell: the sum of
+        costs of the rollout (for one robot, its steps)."""
+        total = 0
+        for robot in range(len(self.positions[0])):
+            final = self.positions[-1][robot]
+            arrival = len(self.positions) - 1
+            while arrival > 0 and self.positions[arrival - 1][robot] == final:
+                arrival -= 1
+            total += arrival
+        return total
+
     def path(self, robot: int = 0) -> list[Cell]:
         return [step[robot] for step in self.positions]
 
@@ -48,23 +61,30 @@ def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv, options: dict | None
             return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
 
 
+def _better(rollout: GreedyRollout, than: GreedyRollout) -> bool:
+    return (rollout.cost, rollout.steps) < (than.cost, than.steps)
+
+
 class GreedyPathCallback(BaseCallback):
     """Every ``check_freq`` env steps, roll out the greedy policy in ``eval_env``.
 
-    Logs ``eval/success`` and ``eval/greedy_path_length`` (steps of the rollout). A rollout
-    counts once it is solved: every robot at its goal, no collision on the way (an env that does
-    not end episodes at collisions can reach the goal after bumping). With ``patience`` set,
-    training stops once a rollout is solved and ``patience`` further checks have not shortened
-    it, or at once when it is as short as any solution can be (``shortest_steps``).
-    ``first_success_step`` and ``best`` record what was found.
+    Logs ``eval/success``, ``eval/greedy_path_length`` (steps of the rollout) and
+    ``eval/greedy_cost`` (its sum of costs, :attr:`GreedyRollout.cost`). A rollout counts once
+    it is solved: every robot at its goal, no collision on the way (an env that does not end
+    episodes at collisions can reach the goal after bumping). A solved rollout improves on the
+    best one by a lower sum of costs, or the same with fewer steps: with several robots the
+    steps are the slowest robot's, and a plan can keep them while another robot detours. With
+    ``patience`` set, training stops once a rollout is solved and ``patience`` further checks
+    have not improved on it, or at once when its sum of costs is as low as any solution's can
+    be (``lowest_cost``). ``first_success_step`` and ``best`` record what was found.
 
     :param eval_env: an unwrapped grid env with the task's start, goal and reservations.
     :param check_freq: env steps (summed over the vec env's envs) between checks.
     :param patience: checks without improvement after the first success before stopping;
         ``None`` trains the full budget.
-    :param shortest_steps: the fewest steps any solution can take (for one robot, its
-        shortest-path distance); with ``patience`` set, training stops at once when a rollout
-        takes that few, since it cannot improve.
+    :param lowest_cost: a lower bound on any solution's sum of costs (the sum of the robots'
+        shortest-path distances; for one robot, its own); with ``patience`` set, training stops
+        at once when a rollout reaches it, since it cannot improve.
     """
 
     def __init__(
@@ -73,7 +93,7 @@ class GreedyPathCallback(BaseCallback):
         check_freq: int = 500,
         patience: int | None = 2,
         verbose: int = 0,
-        shortest_steps: int | None = None,
+        lowest_cost: int | None = None,
     ):
         super().__init__(verbose)
         if check_freq < 1:
@@ -83,7 +103,7 @@ class GreedyPathCallback(BaseCallback):
         self.eval_env = eval_env
         self.check_freq = check_freq
         self.patience = patience
-        self.shortest_steps = shortest_steps
+        self.lowest_cost = lowest_cost
         self.best: GreedyRollout | None = None
         self.first_success_step: int | None = None
         self.checks_without_improvement = 0
@@ -96,27 +116,29 @@ class GreedyPathCallback(BaseCallback):
         rollout = greedy_rollout(self.model, self.eval_env)
         self.logger.record("eval/success", float(rollout.solved))
         self.logger.record("eval/greedy_path_length", rollout.steps)
+        self.logger.record("eval/greedy_cost", rollout.cost)
         if rollout.solved:
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps
-            if self.best is None or rollout.steps < self.best.steps:
+            if self.best is None or _better(rollout, self.best):
                 self.best = rollout
                 self.checks_without_improvement = 0
             else:
                 self.checks_without_improvement += 1
-        optimal = self.best is not None and self.shortest_steps is not None and self.best.steps <= self.shortest_steps
+        optimal = self.best is not None and self.lowest_cost is not None and self.best.cost <= self.lowest_cost
         stop = (
             self.patience is not None
             and self.best is not None
             and (optimal or self.checks_without_improvement >= self.patience)
         )
         if stop and self.verbose:
-            print(f"early stop at {self.num_timesteps} steps: greedy path of {self.best.steps} steps")
+            best = self.best
+            print(f"early stop at {self.num_timesteps} steps: greedy plan of {best.steps} steps, cost {best.cost}")
         return not stop
 
     def _on_training_end(self) -> None:
         final = greedy_rollout(self.model, self.eval_env)
-        if final.solved and (self.best is None or final.steps <= self.best.steps):
+        if final.solved and (self.best is None or not _better(self.best, final)):
             self.best = final
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps

@@ -40,7 +40,7 @@ def train_on_grid(
     progress_bar: bool = False,
     model_path: str | None = None,
     deadline: Deadline | None = None,
-    shortest_steps: int | None = None,
+    lowest_cost: int | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
@@ -48,15 +48,15 @@ def train_on_grid(
     ``patience`` set, training stops early once that path stops improving. ``model_path``, if
     given, is where the trained model is saved (SB3's ``save``). Past ``deadline`` training
     stops at the next step and :class:`TimeLimitReached` is raised, naming ``tb_log_name``.
-    ``shortest_steps`` (a lower bound on any solution's length) ends training early once a
-    greedy path reaches it (see :class:`GreedyPathCallback`).
+    ``lowest_cost`` (a lower bound on any solution's sum of costs) ends training early once a
+    greedy plan reaches it (see :class:`GreedyPathCallback`).
     """
     start = time.perf_counter()
     if deadline is not None:
         deadline.check(tb_log_name)
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
-    callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience, shortest_steps=shortest_steps)
+    callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience, lowest_cost=lowest_cost)
     callbacks: list[BaseCallback] = [callback] if deadline is None else [callback, StopAtDeadline(deadline)]
     model.learn(total_timesteps, callback=CallbackList(callbacks), tb_log_name=tb_log_name, progress_bar=progress_bar)
     vec_env.close()
