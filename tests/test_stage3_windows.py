@@ -1,6 +1,9 @@
 """Stage 3 on a fixed dense window: a pair that must pass each other in a corridor, with another
 robot's reservations in the window (benchmarks/stage3_windows.py runs it over seeds and variants)."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -75,3 +78,25 @@ def test_exhaustive_search_finds_the_joint_plan_and_none_for_a_robot_parked_for_
     assert solution is not None and len(solution) == 4
     assert [decode_joint_action(action, 2)[0] for action in solution] == [UP, STOP, DOWN, STOP]
     assert shortest_solution(window_of(problem, plan, park_at_goal=True)) is None
+
+
+def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
+    """The warehouse's stage-1 paths (seed 0): the cluster 1, 3, 5, 7, 8 is replanned a pair at a
+    time, 7 and 8 first. Robot 1, heading for robot 8 along row 4, crosses robot 8's local goal
+    just after the window ends. Held to robot 1's path as if it were confirmed, the window has no
+    joint plan at all (and the learner failed three attempts on it); robot 1 is not confirmed, as
+    it conflicts with robot 8, and without it the window has a 5-step joint plan."""
+    from dcte_sb3.pipeline.replan import conflict_partners
+    from dcte_sb3.world import load_scenario
+
+    paths = json.loads((Path(__file__).parent / "data" / "warehouse_stage1_paths.json").read_text())
+    plan = Plan.from_lists(paths)
+    problem = PlanningProblem.from_scenario(load_scenario("warehouse"))
+    conflicts = detect_conflicts(plan)
+    group = (6, 7)
+    assert conflict_partners(group, conflicts) == (0, 2, 4)
+    area = collision_area(problem, plan, group, conflicts, margin=2)
+    _, options = joint_agent(agent())
+    assert shortest_solution(window_env(problem, plan, area, options)) is None
+    solution = shortest_solution(window_env(problem, plan, area, options, unconfirmed=(0, 2, 4)))
+    assert solution is not None and len(solution) == 5

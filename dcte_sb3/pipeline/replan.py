@@ -80,11 +80,28 @@ def collision_area(
     )
 
 
+def conflict_partners(group: Sequence[int], conflicts: Sequence[Conflict]) -> tuple[int, ...]:
+    """The robots outside ``group`` that are in conflict with one of its robots."""
+    members = set(group)
+    return tuple(sorted({r for c in conflicts if members & set(c.robots) for r in c.robots} - members))
+
+
 def confirmed_obstacles(
-    problem: PlanningProblem, plan: Plan, area: CollisionArea, confirmed_as: ConfirmedAs, safety_margin: int
+    problem: PlanningProblem,
+    plan: Plan,
+    area: CollisionArea,
+    confirmed_as: ConfirmedAs,
+    safety_margin: int,
+    unconfirmed: Sequence[int] = (),
 ) -> tuple[np.ndarray | None, SpaceTimeReservations | None]:
-    """The other robots' paths, cut to the area's window: a static mask and/or reservations."""
-    others = [robot for robot in range(plan.n_robots) if robot not in area.robots]
+    """The other robots' paths, cut to the area's window: a static mask and/or reservations.
+
+    Robots in ``unconfirmed`` (those in conflict with the area's robots, when a cluster is
+    replanned a group at a time) are left out: their paths are not confirmed, they will be
+    replanned themselves, and holding the group to them can leave its window without any joint
+    plan (a partner crossing a robot's local goal just after the window ends).
+    """
+    others = [robot for robot in range(plan.n_robots) if robot not in area.robots and robot not in unconfirmed]
     if not others:
         return None, None
     window = np.s_[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
@@ -115,10 +132,11 @@ def window_env(
     options: dict[str, Any],
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
+    unconfirmed: Sequence[int] = (),
 ) -> JointActionGridEnv:
     """The joint env of ``area``: its window of the grid, each robot from its cell at
-    ``t_start`` to its cell at ``t_end``, the other robots' paths as obstacles."""
-    static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin)
+    ``t_start`` to its cell at ``t_end``, the confirmed robots' paths as obstacles."""
+    static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin, unconfirmed)
     window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
     starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
     goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
@@ -172,12 +190,17 @@ def replan_jointly(
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
+    partners = conflict_partners(cluster, conflicts)
+    if partners:
+        details["unconfirmed"] = [robot + 1 for robot in partners]
     env_steps = 0
     for attempt in range(max_attempts):
         area = collision_area(problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
         details["attempts"].append(record)
-        make_env = functools.partial(window_env, problem, plan, area, options, confirmed_paths_as, safety_margin)
+        make_env = functools.partial(
+            window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, partners
+        )
         try:
             # no joint plan costs less than the sum of the robots' own shortest paths
             lowest_cost = int(make_env().shortest_distances.sum())
