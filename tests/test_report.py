@@ -198,3 +198,10 @@ def test_the_smoke_experiment_runs_end_to_end_as_a_ladder(tmp_path):
         assert (tmp_path / "report" / name).is_file()
     records = [json.loads(path.read_text()) for path in tmp_path.rglob("result.json")]
     assert {r["time_limit_s"] for r in records} == {30} and all(r["lower_bound"] > 0 for r in records)
+
+
+def test_a_dcte_row_beside_a_refused_joint_dqn_has_no_speed_up(tmp_path):
+    fake_result(tmp_path / "d", "dcte", 0, True, 60, 5.0, 9000, robots=8)
+    fake_result(tmp_path / "j", "joint_dqn", 0, False, None, 0.1, 0, robots=8, refused="5**8 joint actions")
+    rows = {row["pipeline"]: row for row in summarise(load_runs([tmp_path]).runs)}
+    assert rows["dcte"]["joint_dqn_over_dcte_wall_time"] is None and rows["joint_dqn"]["refused"] == 1

@@ -90,9 +90,16 @@ def summarise(runs: list[RunRecord], by: str = "scenario") -> list[dict]:
     for row in rows:
         joint = cells.get((row["section"], row["robots"], row["executor"], "joint_dqn"))
         speedup = None
-        # failures count at their time, as long as DCTE solved something at all
-        if row["pipeline"] == "dcte" and joint and row["success_rate"] > 0 and row["wall_time_median_s"]:
-            speedup = joint["wall_time_median_s"] / row["wall_time_median_s"]
+        # failures count at their time, as long as DCTE solved something at all; a joint DQN
+        # that only refused (too many joint actions) has no time to compare
+        joint_time = None if joint is None else joint["wall_time_median_s"]
+        if (
+            row["pipeline"] == "dcte"
+            and joint_time is not None
+            and row["success_rate"] > 0
+            and row["wall_time_median_s"]
+        ):
+            speedup = joint_time / row["wall_time_median_s"]
         row["joint_dqn_over_dcte_wall_time"] = speedup
     return rows
 
