@@ -17,3 +17,11 @@ def paper3():
 @pytest.fixture
 def open_grid():
     return np.zeros((5, 5), dtype=bool)
+
+
+def default_sigint() -> None:
+    """For a child that a test interrupts with SIGINT: a shell's background job inherits SIGINT
+    ignored, and Python then installs no KeyboardInterrupt handler, so restore the default."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

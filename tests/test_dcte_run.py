@@ -7,6 +7,7 @@ import sys
 import time
 
 import pytest
+from conftest import default_sigint
 from PIL import Image
 
 from dcte_sb3.pipeline.plan import Plan
@@ -115,7 +116,9 @@ def test_an_interrupted_run_records_what_it_finished(tmp_path, signal_number):
         "n_jobs=1",
         "agent.early_stopping.patience=null",
     ]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint
+    )
     deadline = time.monotonic() + 120
     while not list((run_dir / "models").glob("stage1_robot1.zip")) and time.monotonic() < deadline:
         time.sleep(0.2)  # wait until robot 1's training has finished and robot 2's is running
@@ -252,7 +255,9 @@ def test_a_resumed_run_reuses_finished_stages_and_matches_an_uninterrupted_one(t
     overrides = ["n_jobs=1", "plot=false"]
     run_dir = tmp_path / "run"
     command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", *overrides]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint
+    )
     deadline = time.monotonic() + 120
     # robot 1 is finished once its resume-cache entry exists; its model file is written a moment earlier
     while not list((run_dir / "cache").glob("stage1_robot1_*.json")) and time.monotonic() < deadline:

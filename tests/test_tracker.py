@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import default_sigint
 
 from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.pipeline.plan import Plan
@@ -303,7 +304,9 @@ def test_the_same_plan_tracks_the_same_way_twice():
 
 def test_dcte_track_interrupted_writes_nothing(result_file):
     command = [sys.executable, "-m", "dcte_sb3.cli.track", str(result_file), "--speed", "0.02"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint
+    )
     time.sleep(4)  # imports done, tracking at the paper's 0.02 m/s takes minutes
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
