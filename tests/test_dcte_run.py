@@ -239,6 +239,8 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
         ("time_limit_s=-1", "time_limit_s must be null or a number > 0, got -1"),
         ("plot=maybe", "plot must be true or false"),
         ("tracker.control_hz=70", "tracker control_hz must divide 240"),
+        ("agent.env.observation=onehot", "agent.model (stage 1): EmbeddingMlpPolicy needs Discrete"),
+        ("agent.model.policy=CnnPolicy", "agent.model (stage 1): NatureCNN must be used with a gym.spaces.Box"),
     ],
 )
 def test_config_errors_are_one_line_and_exit_2(tmp_path, override, message):

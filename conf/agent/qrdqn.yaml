@@ -8,5 +8,6 @@ defaults:
 
 model:
   _target_: dcte_sb3.PERQRDQN
+  policy: MlpPolicy              # sb3-contrib's QR-DQN policies have no cell embedding
   policy_kwargs:
     n_quantiles: 25

@@ -3,7 +3,9 @@
 model:
   _target_: dcte_sb3.PERDQN
   _partial_: true
-  policy: MlpPolicy
+  # MlpPolicy on cell indices without the one-hot vectors: 1.6 times the steps per second on
+  # room-64-64-8, the same network and values (dcte_sb3/rl/embedding.py, benchmarks/)
+  policy: EmbeddingMlpPolicy
   learning_rate: 0.001           # paper 0.01: with Adam and 64 units, 0.01 oscillates
   gamma: 0.9                     # as the paper: 0.99 was no better with progress shaping
   exploration_initial_eps: 1.0   # paper constant 0.1: start fully random, anneal over 30 %
@@ -39,6 +41,7 @@ joint_env:                       # stage 3's joint env, over env above
   observation: window
   park_at_goal: false            # a robot parked on its goal may step aside to let another pass
 joint_model:                     # stage 3's model, over model above
+  policy: MlpPolicy              # the window observation is a vector, not cell indices
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
     net_arch: [128]

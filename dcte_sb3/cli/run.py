@@ -52,6 +52,7 @@ from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
+from dcte_sb3.rl.agent import AgentConfigError
 from dcte_sb3.world import ScenarioError
 
 
@@ -217,6 +218,8 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         # A refusal (e.g. too many joint actions) is recorded, so reports list it as refused.
         refused = PipelineResult(False, None, finished, failure=f"refused: {error}")
         write_result(run_dir, record(refused, refused=str(error)))
+        raise BadInput(str(error)) from None
+    except AgentConfigError as error:
         raise BadInput(str(error)) from None
     except TimeLimitReached as error:
         result = PipelineResult(False, None, finished, failure=str(error))

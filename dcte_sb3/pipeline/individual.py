@@ -21,7 +21,7 @@ from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.agent import check_model, env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world.grid import Cell, distance_map
 
@@ -126,6 +126,10 @@ def learn_individual_paths(
                 deadline=context.deadline,
             )
         )
+    if jobs:
+        first = jobs[0]
+        env = SingleRobotGridEnv(first.grid, first.start, first.goal, **env_options(context.agent))
+        check_model(context.agent, env, "agent.model (stage 1)")
     results = []
     resumed = []
     cache = context.cache

@@ -15,6 +15,23 @@ def model_factory(agent: DictConfig) -> Callable[..., BaseAlgorithm]:
     return instantiate(agent.model, _convert_="all")
 
 
+class AgentConfigError(ValueError):
+    """The agent config cannot build a model for a stage's env: bad input, not a failure."""
+
+
+def check_model(agent: DictConfig, env: Any, section: str = "agent.model") -> None:
+    """Build the agent's model on ``env`` once, in this process, so that a model that does not fit
+    the env (e.g. ``EmbeddingMlpPolicy`` on one-hot observations) is refused before any worker
+    starts, with SB3's own message."""
+    try:
+        model_factory(agent)(env=env)
+    except (ValueError, TypeError, KeyError, AssertionError) as error:
+        # SB3 checks spaces with assert, some with a tuple of message parts as the message
+        parts = error.args[0] if len(error.args) == 1 and isinstance(error.args[0], tuple) else error.args
+        message = " ".join(str(part) for part in parts) or type(error).__name__
+        raise AgentConfigError(f"{section}: {' '.join(message.split())}") from None
+
+
 def env_options(agent: DictConfig) -> dict[str, Any]:
     """The agent's ``env`` entry: keyword options of the grid envs."""
     options = OmegaConf.to_container(agent.env, resolve=True)

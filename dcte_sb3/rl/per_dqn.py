@@ -6,6 +6,7 @@ import torch as th
 from stable_baselines3 import DQN
 from torch.nn import functional as F
 
+from dcte_sb3.rl.embedding import EmbeddingDQNPolicy
 from dcte_sb3.rl.factored import FactoredDQNPolicy
 from dcte_sb3.rl.prioritized import PrioritizedOffPolicy
 
@@ -28,10 +29,16 @@ class PERDQN(PrioritizedOffPolicy, DQN):
     ``train/td_error`` (mean absolute TD error of the sampled batches).
 
     Besides DQN's policies it knows ``"FactoredMlpPolicy"``
-    (:class:`~dcte_sb3.rl.factored.FactoredDQNPolicy`) for joint actions of several robots.
+    (:class:`~dcte_sb3.rl.factored.FactoredDQNPolicy`) for joint actions of several robots and
+    ``"EmbeddingMlpPolicy"`` (:class:`~dcte_sb3.rl.embedding.EmbeddingDQNPolicy`) for cell-index
+    observations.
     """
 
-    policy_aliases = {**DQN.policy_aliases, "FactoredMlpPolicy": FactoredDQNPolicy}
+    policy_aliases = {
+        **DQN.policy_aliases,
+        "FactoredMlpPolicy": FactoredDQNPolicy,
+        "EmbeddingMlpPolicy": EmbeddingDQNPolicy,
+    }
 
     def _per_sample_loss(self, replay_data, discounts) -> tuple[th.Tensor, th.Tensor]:
         """DQN's Huber loss per sample, and its absolute TD error as the priority."""
