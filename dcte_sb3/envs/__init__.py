@@ -1,5 +1,6 @@
 """Gymnasium environments of the toolkit, registered as ``dcte/SingleRobotGrid-v0``,
-``dcte/JointActionGrid-v0`` and ``dcte/GoalConditionedGrid-v0`` when :mod:`dcte_sb3` is imported."""
+``dcte/JointActionGrid-v0``, ``dcte/GoalConditionedGrid-v0`` and ``dcte/HindsightGoalGrid-v0`` when
+:mod:`dcte_sb3` is imported."""
 
 from gymnasium.envs.registration import register, registry
 
@@ -10,7 +11,7 @@ from dcte_sb3.envs.codec import (
     encode_joint_actions,
 )
 from dcte_sb3.envs.factory import ENV_KINDS, scenario_env
-from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
+from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv, HindsightGoalGridEnv
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.joint_action import JointActionGridEnv
 from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
@@ -22,6 +23,7 @@ ENV_IDS = {
     "dcte/SingleRobotGrid-v0": "dcte_sb3.envs.single_robot:SingleRobotGridEnv",
     "dcte/JointActionGrid-v0": "dcte_sb3.envs.joint_action:JointActionGridEnv",
     "dcte/GoalConditionedGrid-v0": "dcte_sb3.envs.goal_conditioned:GoalConditionedGridEnv",
+    "dcte/HindsightGoalGrid-v0": "dcte_sb3.envs.goal_conditioned:HindsightGoalGridEnv",
 }
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in registry:
@@ -36,6 +38,7 @@ __all__ = [
     "GridLayout",
     "GridParallelEnv",
     "GridWorldEnv",
+    "HindsightGoalGridEnv",
     "JointActionGridEnv",
     "ObservationEncoder",
     "SingleRobotGridEnv",

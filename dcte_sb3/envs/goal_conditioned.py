@@ -10,7 +10,8 @@ observation space    ``observation="local"`` (default): ``Dict`` of ``cell``, th
                      cells])``, the robot's and the goal's cell index, both one-hot encoded
                      by SB3. On room-32-32-4 after 300,000 steps the local form's greedy policy
                      reached 65 of 100 random goals, the two one-hot cells 7 of 100 after 150,000
-                     (benchmarks/README.md)
+                     (benchmarks/README.md). :class:`HindsightGoalGridEnv` has the form SB3's
+                     ``HerReplayBuffer`` needs
 task                 at each reset a start and a goal, distinct and drawn uniformly from the
                      map's largest connected free area with the env's own random generator, or
                      given as ``reset(options={"start": cell, "goal": cell})``
@@ -45,6 +46,8 @@ class GoalConditionedGridEnv(GridWorldEnv):
     observation (``local`` or ``cells``, with ``window_radius`` for ``local``), reservations
     and ``start_time``."""
 
+    observation_forms: tuple[str, ...] = ("local", "cells")
+
     def __init__(
         self,
         grid: object,
@@ -54,8 +57,9 @@ class GoalConditionedGridEnv(GridWorldEnv):
         **options: Any,
     ) -> None:
         array = as_grid(grid)
-        if observation not in ("local", "cells"):
-            raise ValueError(f"observation must be 'local' or 'cells', got {observation!r}")
+        if observation not in self.observation_forms:
+            forms = " or ".join(repr(form) for form in self.observation_forms)
+            raise ValueError(f"observation must be {forms}, got {observation!r}")
         if window_radius < 1:
             raise ValueError(f"window_radius must be at least 1, got {window_radius}")
         self.task_cells = np.argwhere(largest_free_area(array))
@@ -71,10 +75,18 @@ class GoalConditionedGridEnv(GridWorldEnv):
         self.window_radius = window_radius
         self._padded_walls = np.pad(array, window_radius, constant_values=True).astype(np.int8)
         self._scale = np.array([max(array.shape[0] - 1, 1), max(array.shape[1] - 1, 1)], dtype=np.float32)
+        side = 2 * window_radius + 1
         if observation == "cells":
             self.observation_space = spaces.MultiDiscrete([array.size, array.size])
+        elif observation == "goal":
+            self.observation_space = spaces.Dict(
+                {
+                    "observation": spaces.MultiBinary(side * side),
+                    "achieved_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
+                    "desired_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
+                }
+            )
         else:
-            side = 2 * window_radius + 1
             self.observation_space = spaces.Dict(
                 {
                     "cell": spaces.Discrete(array.size),
@@ -136,8 +148,67 @@ class GoalConditionedGridEnv(GridWorldEnv):
             return np.array([position[0] * cols + position[1], goal[0] * cols + goal[1]], dtype=np.int64)
         side = 2 * self.window_radius + 1
         walls = self._padded_walls[position[0] : position[0] + side, position[1] : position[1] + side]
+        if self.observation_form == "goal":
+            return {
+                "observation": walls.ravel().copy(),
+                "achieved_goal": (position / self._scale).astype(np.float32),
+                "desired_goal": (goal / self._scale).astype(np.float32),
+            }
         return {
             "cell": np.int64(position[0] * cols + position[1]),
             "goal_offset": ((goal - position) / self._scale).astype(np.float32),
             "walls": walls.ravel().copy(),
         }
+
+
+class HindsightGoalGridEnv(GoalConditionedGridEnv):
+    """:class:`GoalConditionedGridEnv` in the form of Gymnasium-Robotics' goal-conditioned envs,
+    for SB3's ``HerReplayBuffer``: a ``Dict`` of ``observation`` (the walls window),
+    ``achieved_goal`` and ``desired_goal`` (the robot's and the goal's (row, col) over the map's
+    size, ``Box(2)`` each), with :meth:`compute_reward` for relabelled goals.
+
+    The reward is :meth:`compute_reward`'s: the goal reward where the achieved goal is the desired
+    one, else the move's own paper reward (collision, return to start, free move), which
+    ``info["move_reward"]`` keeps for relabelling. There is no reward shaping: a relabelled goal
+    has no distance map.
+    """
+
+    observation_forms = ("goal",)
+
+    def __init__(self, grid: object, window_radius: int = 2, max_episode_steps: int | None = None, **options: Any):
+        if options.get("reward_shaping"):
+            raise ValueError("HindsightGoalGridEnv takes no reward_shaping: relabelled goals have no distance map")
+        super().__init__(
+            grid, observation="goal", window_radius=window_radius, max_episode_steps=max_episode_steps, **options
+        )
+
+    def step(self, action: int | np.integer) -> tuple[Any, float, bool, bool, dict]:
+        observation, _, terminated, truncated, info = super().step(action)
+        info["move_reward"] = self._move_reward(bool(info["collided"][0]))
+        reward = float(self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info))
+        return observation, reward, terminated, truncated, info
+
+    def _move_reward(self, collided: bool) -> float:
+        """The paper's reward of the last move, leaving out reaching the goal."""
+        if collided:
+            return self.collision_reward
+        returned = (self._positions == self.starts).all() and (self._previous_positions != self.starts).any()
+        return self.return_to_start_reward if returned else self.move_reward
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Rewards for the ``goal`` form, vectorised as SB3's ``HerReplayBuffer`` calls it:
+        ``achieved_goal`` and ``desired_goal`` of shape ``(..., 2)``, ``info`` one dict or an
+        array of them, one for all or one per goal (a missing ``move_reward`` counts as a free
+        move: SB3 passes empty dicts unless ``copy_info_dict=True``)."""
+        achieved, desired = np.asarray(achieved_goal, dtype=np.float64), np.asarray(desired_goal, dtype=np.float64)
+        # positions are multiples of 1 / scale: half a cell apart tells the same cell
+        reached = (np.abs(achieved - desired) * self._scale < 0.5).all(axis=-1)
+        infos = [info] if isinstance(info, dict) else list(np.asarray(info, dtype=object).ravel())
+        moves = np.array([i.get("move_reward", self.move_reward) if i else self.move_reward for i in infos])
+        if moves.size == 1:
+            moves = np.full(reached.shape, moves[0])
+        elif moves.size == reached.size:
+            moves = moves.reshape(reached.shape)
+        else:
+            raise ValueError(f"compute_reward got {moves.size} info dicts for {reached.size} goals")
+        return np.where(reached, self.goal_reward, moves).astype(np.float32)
