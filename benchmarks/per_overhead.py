@@ -11,6 +11,10 @@
    20,000 and 1,000,000 leaves, the median of 2,000 searches.
 4. Optimizer: milliseconds per PERDQN gradient step (``train``) on a 32 x 32 room with the
    preset's network, with torch's fused CPU Adam (the tuned preset) and with the default one.
+5. Train: where a gradient step's time goes, DQN's ``train`` on its uniform buffer against
+   PERDQN's on the prioritized one (alpha 0, uniform priorities, and the preset's alpha), on the
+   same filled buffer, network and batches; with the time of the buffer's ``sample`` and
+   ``update_priorities`` apart. Target (issue 16): PER costs at most 10 % per gradient step.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 
+from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import scenario_env
 from dcte_sb3.pipeline.individual import single_robot_budget
@@ -41,6 +46,8 @@ def uniform_factory(agent):
     per = model_factory(agent)
     kwargs = dict(per.keywords)
     kwargs.pop("replay_buffer_kwargs", None)
+    # PERDQN's own policy names (EmbeddingMlpPolicy) as classes, which DQN takes too
+    kwargs["policy"] = PERDQN.policy_aliases.get(kwargs["policy"], kwargs["policy"])
 
     def make(**more):
         return DQN(replay_buffer_class=ReplayBuffer, **kwargs, **more)
@@ -54,7 +61,8 @@ def main() -> None:
     parser.add_argument("--agent", default="tuned")
     parser.add_argument("--scenarios", nargs="+", default=["paper3", "warehouse"])
     parser.add_argument("--throughput-steps", type=int, default=16_000)
-    parser.add_argument("--part", choices=["throughput", "solve", "sumtree", "optimizer", "all"], default="all")
+    parts = ["throughput", "solve", "sumtree", "optimizer", "train", "all"]
+    parser.add_argument("--part", choices=parts, default="all")
     args = parser.parse_args()
     th.set_num_threads(1)
     agent = load_group_config("agent", args.agent)
@@ -70,6 +78,8 @@ def main() -> None:
         sum_tree_search()
     if args.part in ("optimizer", "all"):
         gradient_step_time(agent)
+    if args.part in ("train", "all"):
+        train_step_breakdown(agent)
 
 
 def gradient_step_time(agent, steps: int = 800) -> None:
@@ -91,6 +101,62 @@ def gradient_step_time(agent, steps: int = 800) -> None:
         start = time.perf_counter()
         model.train(steps, int(agent.model.batch_size))
         print(f"| {label} | {1000 * (time.perf_counter() - start) / steps:.2f} |")
+
+
+def train_step_breakdown(agent, steps: int = 2000, repeats: int = 5) -> None:
+    """Milliseconds per gradient step of each learner's ``train``, medians over ``repeats``
+    alternating rounds, on one buffer filled by 5,000 steps of the preset on room-32-32-4."""
+    from stable_baselines3.common.logger import configure
+
+    room = load_scenario("movingai/room-32-32-4-even-1.scen", num_robots=1)
+    options = env_options(agent)
+    batch = int(agent.model.batch_size)
+    models = {}
+    for name, factory, alpha in (
+        ("DQN, uniform ReplayBuffer", uniform_factory(agent), None),
+        ("PERDQN, alpha 0", model_factory(agent), 0.0),
+        (f"PERDQN, alpha {agent.model.replay_buffer_kwargs.alpha}", model_factory(agent), None),
+    ):
+        env = make_vec_env(lambda: scenario_env(room, "single", 0, **options), n_envs=agent.n_envs, seed=0)
+        extra = {} if alpha is None else {"replay_buffer_kwargs": {"alpha": alpha, "beta0": 0.4}}
+        model = factory(env=env, seed=0, **extra)
+        model.learn(5000)
+        model.set_logger(configure(None, []))
+        models[name] = model
+    times: dict[str, list[float]] = {name: [] for name in models}
+    parts: dict[str, list[float]] = {"sample": [], "update_priorities": []}
+    names = list(models)
+    for repeat in range(repeats):
+        for name in names if repeat % 2 == 0 else names[::-1]:
+            start = time.perf_counter()
+            models[name].train(steps, batch)
+            times[name].append(1000 * (time.perf_counter() - start) / steps)
+        buffer = models[names[-1]].replay_buffer
+        start = time.perf_counter()
+        samples = [buffer.sample(batch) for _ in range(steps)]
+        parts["sample"].append(1000 * (time.perf_counter() - start) / steps)
+        errors = np.random.default_rng(repeat).random(batch)
+        start = time.perf_counter()
+        for sample in samples:
+            buffer.update_priorities(sample.indices, errors)
+        parts["update_priorities"].append(1000 * (time.perf_counter() - start) / steps)
+    base = statistics.median(times[names[0]])
+    print(f"train() on room-32-32-4 robot 1, batch {batch}, {steps} gradient steps x {repeats} rounds:\n")
+    print("| learner | ms per gradient step (median) | against DQN |\n|---|---|---|")
+    for name in names:
+        median = statistics.median(times[name])
+        print(f"| {name} | {median:.3f} | {median / base:.3f} |")
+    uniform_sample = []
+    buffer = models[names[0]].replay_buffer
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(steps):
+            buffer.sample(batch)
+        uniform_sample.append(1000 * (time.perf_counter() - start) / steps)
+    print("\n| part | ms per call (median) |\n|---|---|")
+    print(f"| ReplayBuffer.sample | {statistics.median(uniform_sample):.3f} |")
+    print(f"| PrioritizedReplayBuffer.sample | {statistics.median(parts['sample']):.3f} |")
+    print(f"| PrioritizedReplayBuffer.update_priorities | {statistics.median(parts['update_priorities']):.3f} |\n")
 
 
 def sum_tree_search(batch: int = 32, repeats: int = 2000) -> None:

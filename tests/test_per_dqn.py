@@ -258,7 +258,7 @@ def test_per_qrdqn_loss_is_sb3_contribs_quantile_loss_per_sample():
         target = batch.rewards + (1 - batch.dones) * model.gamma * next_quantiles.gather(2, greedy).squeeze(2)
         current = model.quantile_net(batch.observations).gather(2, batch.actions[..., None].expand(16, 8, 1)).squeeze(2)
         reference = quantile_huber_loss(current, target, sum_over_quantiles=True)
-    assert per_sample.shape == (16,) and th.allclose(per_sample.mean(), reference)
+    assert per_sample.shape == batch.weights.shape == (16, 1) and th.allclose(per_sample.mean(), reference)
     assert th.equal(priorities, per_sample.detach())
 
 

@@ -126,8 +126,8 @@ class PrioritizedSampling:
         total = self.tree.total
         values = (np.arange(batch_size) + np.random.random(batch_size)) * (total / batch_size)
         indices, priorities = self.tree.find(values)
-        weights = (self.n_transitions * (priorities / total)) ** -self.beta
-        weights /= weights.max()
+        # (N * P(i)) ** -beta over its batch maximum, which is the smallest priority's
+        weights = (priorities / priorities.min()) ** -self.beta
         positions, env_indices = np.divmod(indices, self.n_envs)
         return positions, env_indices, indices, weights.astype(np.float32).reshape(-1, 1)
 

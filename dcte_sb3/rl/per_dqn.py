@@ -46,5 +46,5 @@ class PERDQN(PrioritizedOffPolicy, DQN):
             next_q_values, _ = self.q_net_target(replay_data.next_observations).max(dim=1)
             target_q_values = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values.reshape(-1, 1)
         current_q_values = th.gather(self.q_net(replay_data.observations), dim=1, index=replay_data.actions.long())
-        per_sample = F.smooth_l1_loss(current_q_values, target_q_values, reduction="none").reshape(-1)
-        return per_sample, (target_q_values - current_q_values).detach().abs().reshape(-1)
+        per_sample = F.smooth_l1_loss(current_q_values, target_q_values, reduction="none")
+        return per_sample, (target_q_values - current_q_values.detach()).abs_()

@@ -35,5 +35,5 @@ class PERQRDQN(PrioritizedOffPolicy, QRDQN):
         delta = target_quantiles.unsqueeze(-2) - current_quantiles.unsqueeze(-1)
         huber = th.where(delta.abs() > 1, delta.abs() - 0.5, delta**2 * 0.5)
         loss = th.abs(cum_prob.view(1, -1, 1) - (delta.detach() < 0).float()) * huber
-        per_sample = loss.sum(dim=-2).mean(dim=-1)
+        per_sample = loss.sum(dim=-2).mean(dim=-1, keepdim=True)
         return per_sample, per_sample.detach()

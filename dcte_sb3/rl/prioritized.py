@@ -66,8 +66,11 @@ class PrioritizedOffPolicy:
 
     @abstractmethod
     def _per_sample_loss(self, replay_data: Any, discounts: th.Tensor | float) -> tuple[th.Tensor, th.Tensor]:
-        """The loss of each sample (shape ``(batch,)``, with gradients) and its new priority
-        before ``epsilon`` and ``alpha`` (shape ``(batch,)``, detached)."""
+        """The loss of each sample, shaped as the IS weights ``(batch, 1)``, with gradients, and
+        its new priority before ``epsilon`` and ``alpha`` (``batch`` values, detached).
+
+        Same shapes as the weights, so weighting adds one multiplication to the autograd graph:
+        reshaping there cost PERDQN 10 % of a gradient step (benchmarks/per_overhead.py)."""
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         buffer = self.replay_buffer
@@ -78,22 +81,26 @@ class PrioritizedOffPolicy:
         self._update_learning_rate(self.policy.optimizer)  # type: ignore[attr-defined]
         buffer.anneal_beta(1.0 - self._current_progress_remaining)
 
+        optimizer = self.policy.optimizer
+        # The optimizer's parameters are the online network's: the only ones with gradients.
+        # SB3 clips over policy.parameters(), which walks both networks' modules at every step.
+        parameters = [p for group in optimizer.param_groups for p in group["params"]]
         losses, td_errors = [], []
         for _ in range(gradient_steps):
             replay_data = buffer.sample(batch_size, env=self._vec_normalize_env)
             # n-step samples bring their own discount, gamma ** (steps taken)
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             per_sample, priorities = self._per_sample_loss(replay_data, discounts)
-            loss = (replay_data.weights.reshape(-1) * per_sample).mean()
+            loss = (replay_data.weights * per_sample).mean()
             losses.append(loss.item())
 
-            self.policy.optimizer.zero_grad()
+            optimizer.zero_grad()
             loss.backward()
             if self.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
+                th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
+            optimizer.step()
 
-            errors = priorities.cpu().numpy()
+            errors = priorities.cpu().numpy().ravel()
             buffer.update_priorities(replay_data.indices, errors)
             td_errors.append(errors.mean())
 
