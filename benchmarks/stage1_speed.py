@@ -1,11 +1,16 @@
-"""Stage 1's speed with ``MlpPolicy`` against ``EmbeddingMlpPolicy`` on the same robots, paired.
+"""Stage 1 under agent variants on the same robots, paired: wall time, env steps and path cost.
 
-    python benchmarks/stage1_speed.py [--scen movingai/room-64-64-8-even-1.scen] [--robots 1 2 3 4] [--repeats 2]
+    python benchmarks/stage1_speed.py [--scen movingai/room-64-64-8-even-1.scen] [--robots 1 2 3 4]
+        [--repeats 2] [--variants "model.policy=MlpPolicy" "model.policy=EmbeddingMlpPolicy"]
 
-Each robot trains as stage 1 trains it (the tuned preset, its budget and early stopping, one torch
-thread), once per policy per repeat, alternating which goes first. Both policies compute the same
-network from the same seed, so the env steps must agree; the table gives the wall time and the
-ratio per robot (medians over repeats).
+A variant is a space-separated list of ``key=value`` overrides of the tuned agent preset
+(``conf/agent/tuned.yaml``), e.g. ``"model.exploration_fraction=0.1"``; the first variant is the
+reference of the ratios. Each robot trains as stage 1 trains it (its budget, early stopping, one
+torch thread), once per variant per repeat, the order alternating between repeats. The table gives
+per robot and variant the median wall time, the env steps (all repeats) and the greedy path's
+cost against the robot's shortest path ("-": no path), then each variant's median time ratio to
+the reference. The default pair compares ``MlpPolicy`` with ``EmbeddingMlpPolicy``, which compute
+the same network from the same seed, so their env steps must agree.
 """
 
 from __future__ import annotations
@@ -15,6 +20,8 @@ import statistics
 import time
 
 import torch as th
+import yaml
+from omegaconf import OmegaConf
 
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import SingleRobotGridEnv
@@ -24,10 +31,18 @@ from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world import load_scenario
 from dcte_sb3.world.grid import distance_map
 
-POLICIES = ("MlpPolicy", "EmbeddingMlpPolicy")
+DEFAULT_VARIANTS = ("model.policy=MlpPolicy", "model.policy=EmbeddingMlpPolicy")
 
 
-def train(agent, scenario, robot: int) -> tuple[int, float]:
+def variant_agent(overrides: str):
+    agent = load_group_config("agent", "tuned")
+    for override in overrides.split():
+        key, value = override.split("=", 1)
+        OmegaConf.update(agent, key, yaml.safe_load(value), merge=False)
+    return agent
+
+
+def train(agent, scenario, robot: int) -> tuple[int, int | None, int, float]:
     start, goal = scenario.starts[robot], scenario.goals[robot]
     shortest = int(distance_map(scenario.grid, goal)[start])
     early = agent.early_stopping
@@ -42,7 +57,8 @@ def train(agent, scenario, robot: int) -> tuple[int, float]:
         patience=early.patience,
         lowest_cost=shortest,
     )
-    return result.env_steps, time.perf_counter() - began
+    cost = None if result.best is None else result.best.steps
+    return result.env_steps, cost, shortest, time.perf_counter() - began
 
 
 def main() -> None:
@@ -50,31 +66,36 @@ def main() -> None:
     parser.add_argument("--scen", default="movingai/room-64-64-8-even-1.scen")
     parser.add_argument("--robots", type=int, nargs="+", default=[1, 2, 3, 4])
     parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--variants", nargs="+", default=list(DEFAULT_VARIANTS))
     args = parser.parse_args()
     th.set_num_threads(1)
     scenario = load_scenario(args.scen, num_robots=max(args.robots))
-    agents = {}
-    for policy in POLICIES:
-        agents[policy] = load_group_config("agent", "tuned")
-        agents[policy].model.policy = policy
-    print(f"{args.scen}, tuned preset, {args.repeats} repeats\n")
-    print("| robot | env steps | MlpPolicy s | EmbeddingMlpPolicy s | speed-up |")
-    print("|---|---|---|---|---|")
-    ratios = []
+    agents = {variant: variant_agent(variant) for variant in args.variants}
+    print(f"{args.scen}, tuned preset, {args.repeats} repeats; seconds are medians, steps all repeats\n")
+    print("| robot | shortest | " + " | ".join(f"`{v}` s, steps, cost" for v in args.variants) + " |")
+    print("|---|---|" + "---|" * len(args.variants))
+    ratios: dict[str, list[float]] = {variant: [] for variant in args.variants}
     for robot in args.robots:
-        times: dict[str, list[float]] = {policy: [] for policy in POLICIES}
-        steps = set()
+        seconds: dict[str, list[float]] = {variant: [] for variant in args.variants}
+        steps: dict[str, list[int]] = {variant: [] for variant in args.variants}
+        costs: dict[str, set] = {variant: set() for variant in args.variants}
         for repeat in range(args.repeats):
-            order = POLICIES if repeat % 2 == 0 else POLICIES[::-1]
-            for policy in order:
-                env_steps, seconds = train(agents[policy], scenario, robot - 1)
-                steps.add(env_steps)
-                times[policy].append(seconds)
-        mlp, embedding = (statistics.median(times[policy]) for policy in POLICIES)
-        ratios.append(mlp / embedding)
-        shown = ", ".join(f"{s:,}" for s in sorted(steps))
-        print(f"| {robot} | {shown} | {mlp:.1f} | {embedding:.1f} | {mlp / embedding:.2f}x |", flush=True)
-    print(f"\nmedian speed-up {statistics.median(ratios):.2f}x")
+            for variant in args.variants if repeat % 2 == 0 else args.variants[::-1]:
+                env_steps, cost, shortest, spent = train(agents[variant], scenario, robot - 1)
+                seconds[variant].append(spent)
+                steps[variant].append(env_steps)
+                costs[variant].add("-" if cost is None else cost)
+        cells = []
+        for variant in args.variants:
+            median = statistics.median(seconds[variant])
+            ratios[variant].append(median / statistics.median(seconds[args.variants[0]]))
+            shown_steps = ", ".join(f"{s:,}" for s in steps[variant])
+            shown_costs = ", ".join(str(c) for c in sorted(costs[variant], key=str))
+            cells.append(f"{median:.1f}; {shown_steps}; {shown_costs}")
+        print(f"| {robot} | {shortest} | " + " | ".join(cells) + " |", flush=True)
+    print()
+    for variant in args.variants[1:]:
+        print(f"`{variant}`: median time ratio to `{args.variants[0]}` {statistics.median(ratios[variant]):.2f}")
 
 
 if __name__ == "__main__":
