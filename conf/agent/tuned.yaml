@@ -8,9 +8,11 @@ model:
   policy: EmbeddingMlpPolicy
   learning_rate: 0.001           # paper 0.01: with Adam and 64 units, 0.01 oscillates
   gamma: 0.9                     # as the paper: 0.99 was no better with progress shaping
-  exploration_initial_eps: 1.0   # paper constant 0.1: start fully random, anneal over 30 %
+  exploration_initial_eps: 1.0   # paper constant 0.1: start fully random, anneal over 10 %
   exploration_final_eps: 0.05
-  exploration_fraction: 0.3
+  # of the budget: with progress shaping the greedy policy already heads for the goal, and a
+  # long random phase only wanders; 0.3 took 1.7 times as long on room-64-64-8 (benchmarks/)
+  exploration_fraction: 0.1
   target_update_interval: 200    # as the paper (SB3 counts env steps over all envs)
   buffer_size: 20000             # paper 2000: 8 envs fill 2000 in 250 vector steps
   batch_size: 32                 # as the paper
@@ -42,6 +44,7 @@ joint_env:                       # stage 3's joint env, over env above
   park_at_goal: false            # a robot parked on its goal may step aside to let another pass
 joint_model:                     # stage 3's model, over model above
   policy: MlpPolicy              # the window observation is a vector, not cell indices
+  exploration_fraction: 0.3      # as measured for stage 3 (benchmarks/stage3_windows.py)
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
     net_arch: [128]

@@ -13,6 +13,7 @@ env:
   window_radius: 2
 model:                     # over the agent's model
   policy: MultiInputPolicy
+  exploration_fraction: 0.3  # the value its 65 of 100 goals were measured with
   buffer_size: 100000
   batch_size: 64
   learning_starts: 1000
