@@ -47,23 +47,6 @@ def test_importing_the_package_does_not_import_ray():
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).returncode == 0
 
 
-@pytest.mark.slow
-def test_ray_workers_import_what_stage_tasks_use_before_their_first_task():
-    def modules_at_task_start(_job):  # nested, so that Ray pickles it by value
-        import sys
-
-        names = ("torch._dynamo", "stable_baselines3", "dcte_sb3.pipeline.replan")
-        return {name: name in sys.modules for name in names}
-
-    workers = RayWorkers(num_cpus=1)
-    seen = []
-    try:
-        workers.run(modules_at_task_start, [0], lambda job, result: seen.append(result))
-    finally:
-        workers.close()
-    assert seen == [{"torch._dynamo": True, "stable_baselines3": True, "dcte_sb3.pipeline.replan": True}]
-
-
 @pytest.fixture(scope="module")
 def local_reference(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("local") / "run"

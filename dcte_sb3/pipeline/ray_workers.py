@@ -30,21 +30,6 @@ from typing import Any
 from dcte_sb3.pipeline.workers import Job, Result
 
 MARKER = ".ray_run_dir"
-#: Run by every Ray worker of the run's job as it starts (Ray's ``worker_process_setup_hook``).
-SETUP_HOOK = "dcte_sb3.pipeline.ray_workers.warm_worker"
-
-
-def warm_worker() -> None:
-    """Import what stage tasks use as the worker starts, before its first task arrives: torch,
-    SB3 and the stages, and torch._dynamo, which a process's first torch optimizer imports
-    (about a second). Forked local workers inherit all of it from the run."""
-    import torch as th
-    import torch._dynamo  # noqa: F401
-
-    import dcte_sb3.pipeline.individual  # noqa: F401
-    import dcte_sb3.pipeline.replan  # noqa: F401
-
-    th.set_num_threads(1)
 
 
 def call_and_collect(
@@ -114,12 +99,7 @@ class RayWorkers:
         except ImportError:
             raise RuntimeError("workers=ray needs Ray: pip install 'dcte_sb3[ray]'") from None
         if not ray.is_initialized():
-            options: dict[str, Any] = {
-                "include_dashboard": False,
-                "log_to_driver": False,
-                "logging_level": "ERROR",
-                "runtime_env": {"worker_process_setup_hook": SETUP_HOOK},
-            }
+            options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
             if self.address is None:
                 options["num_cpus"] = self.num_cpus
             # ray.init installs its own SIGTERM handler, which exits at once; the run's handler
