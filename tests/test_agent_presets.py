@@ -65,3 +65,27 @@ def test_a_joint_rollout_improves_by_its_sum_of_costs_not_only_its_makespan():
     assert (straight.steps, detour.steps) == (3, 3)
     assert (straight.cost, detour.cost) == (3 + 2, 3 + 3)
     assert _better(straight, detour) and not _better(detour, straight) and not _better(straight, straight)
+
+
+def test_a_training_without_any_solved_rollout_gives_up_at_give_up_after(paper3):
+    agent = load_group_config("agent", "tuned")
+    agent.model.learning_starts = 10**6  # never trains: its greedy rollouts stay unsolved
+    result = train_on_grid(
+        lambda: scenario_env(paper3, "single", 0, **env_options(agent)),
+        model_factory(agent),
+        total_timesteps=16_000,
+        n_envs=agent.n_envs,
+        seed=0,
+        check_freq=400,
+        patience=2,
+        give_up_after=1_200,
+    )
+    assert result.best is None and result.gave_up
+    assert result.env_steps == 1_200  # the first check at or past the limit
+    with pytest.raises(ValueError, match="give_up_after must be at least 1"):
+        train_on_grid(
+            lambda: scenario_env(paper3, "single", 0, **env_options(agent)),
+            model_factory(agent),
+            total_timesteps=100,
+            give_up_after=0,
+        )

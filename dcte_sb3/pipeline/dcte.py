@@ -35,7 +35,7 @@ from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, spl
 from dcte_sb3.pipeline.individual import IndividualPaths
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import Replan
+from dcte_sb3.pipeline.replan import Replan, check_joint_settings, replan_jointly
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
 
 
@@ -64,6 +64,9 @@ class DCTEPipeline(Pipeline):
             raise ValueError(
                 f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}"
             )
+        if getattr(self.replan, "func", None) is replan_jointly:
+            settings = ("seeds_per_area", "give_up_steps")
+            check_joint_settings(**{key: self.replan.keywords[key] for key in settings if key in self.replan.keywords})
 
     def plan(
         self,

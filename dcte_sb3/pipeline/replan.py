@@ -153,6 +153,15 @@ def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
     return int(round(pair_timesteps * (len(area.robots) - 1) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
 
 
+def check_joint_settings(seeds_per_area: int = 1, give_up_steps: int | None = None) -> None:
+    """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
+    calls it when it is built, so a bad value stops a run before stage 1, not in a worker."""
+    if seeds_per_area < 1:
+        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
+    if give_up_steps is not None and give_up_steps < 1:
+        raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
+
+
 def replan_jointly(
     problem: PlanningProblem,
     plan: Plan,
@@ -166,6 +175,7 @@ def replan_jointly(
     seeds_per_area: int = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
+    give_up_steps: int | None = None,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -179,14 +189,16 @@ def replan_jointly(
         larger area is a harder learning problem, but one too small may hold no joint plan).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
+    :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
+        steps per robot beyond the first ends there and the next attempt starts (``None``: each
+        attempt trains its whole budget, which grows with the area).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
     The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
-    if seeds_per_area < 1:
-        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
+    check_joint_settings(seeds_per_area=seeds_per_area, give_up_steps=give_up_steps)
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
@@ -224,11 +236,16 @@ def replan_jointly(
             model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
             deadline=context.deadline,
             lowest_cost=lowest_cost,
+            give_up_after=None if give_up_steps is None else int(give_up_steps) * (len(area.robots) - 1),
         )
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:
-            record["result"] = "no collision-free joint plan learned"
+            record["result"] = (
+                f"gave up after {result.env_steps} steps without a solved rollout"
+                if result.gave_up
+                else "no collision-free joint plan learned"
+            )
             continue
         record["result"] = f"solved in {result.best.steps} local steps"
         segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))

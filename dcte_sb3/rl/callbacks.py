@@ -85,6 +85,8 @@ class GreedyPathCallback(BaseCallback):
     :param lowest_cost: a lower bound on any solution's sum of costs (the sum of the robots'
         shortest-path distances; for one robot, its own); with ``patience`` set, training stops
         at once when a rollout reaches it, since it cannot improve.
+    :param give_up_after: env steps after which a training that has not solved a single
+        rollout stops (``gave_up`` is then set); ``None`` never gives up.
     """
 
     def __init__(
@@ -94,6 +96,7 @@ class GreedyPathCallback(BaseCallback):
         patience: int | None = 2,
         verbose: int = 0,
         lowest_cost: int | None = None,
+        give_up_after: int | None = None,
     ):
         super().__init__(verbose)
         if check_freq < 1:
@@ -104,6 +107,10 @@ class GreedyPathCallback(BaseCallback):
         self.check_freq = check_freq
         self.patience = patience
         self.lowest_cost = lowest_cost
+        if give_up_after is not None and give_up_after < 1:
+            raise ValueError(f"give_up_after must be at least 1 or None, got {give_up_after}")
+        self.give_up_after = give_up_after
+        self.gave_up = False
         self.best: GreedyRollout | None = None
         self.first_success_step: int | None = None
         self.checks_without_improvement = 0
@@ -134,6 +141,9 @@ class GreedyPathCallback(BaseCallback):
         if stop and self.verbose:
             best = self.best
             print(f"early stop at {self.num_timesteps} steps: greedy plan of {best.steps} steps, cost {best.cost}")
+        if self.best is None and self.give_up_after is not None and self.num_timesteps >= self.give_up_after:
+            self.gave_up = True
+            return False
         return not stop
 
     def _on_training_end(self) -> None:

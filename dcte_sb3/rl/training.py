@@ -17,13 +17,15 @@ from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout, StopAtDeadl
 
 @dataclass(frozen=True)
 class TrainingResult:
-    """``best`` is the shortest successful greedy rollout seen, or ``None``."""
+    """``best`` is the shortest successful greedy rollout seen, or ``None``; ``gave_up`` says
+    that training stopped at ``give_up_after`` without one."""
 
     model: BaseAlgorithm
     best: GreedyRollout | None
     env_steps: int
     first_success_step: int | None
     wall_time_s: float
+    gave_up: bool = False
 
 
 def train_on_grid(
@@ -41,6 +43,7 @@ def train_on_grid(
     model_path: str | None = None,
     deadline: Deadline | None = None,
     lowest_cost: int | None = None,
+    give_up_after: int | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
@@ -49,14 +52,17 @@ def train_on_grid(
     given, is where the trained model is saved (SB3's ``save``). Past ``deadline`` training
     stops at the next step and :class:`TimeLimitReached` is raised, naming ``tb_log_name``.
     ``lowest_cost`` (a lower bound on any solution's sum of costs) ends training early once a
-    greedy plan reaches it (see :class:`GreedyPathCallback`).
+    greedy plan reaches it (see :class:`GreedyPathCallback`); ``give_up_after`` ends it once that
+    many steps have passed without any solved rollout.
     """
     start = time.perf_counter()
     if deadline is not None:
         deadline.check(tb_log_name)
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
-    callback = GreedyPathCallback(make_env(), check_freq=check_freq, patience=patience, lowest_cost=lowest_cost)
+    callback = GreedyPathCallback(
+        make_env(), check_freq=check_freq, patience=patience, lowest_cost=lowest_cost, give_up_after=give_up_after
+    )
     callbacks: list[BaseCallback] = [callback] if deadline is None else [callback, StopAtDeadline(deadline)]
     model.learn(total_timesteps, callback=CallbackList(callbacks), tb_log_name=tb_log_name, progress_bar=progress_bar)
     vec_env.close()
@@ -70,4 +76,5 @@ def train_on_grid(
         env_steps=int(model.num_timesteps),
         first_success_step=callback.first_success_step,
         wall_time_s=time.perf_counter() - start,
+        gave_up=callback.gave_up,
     )

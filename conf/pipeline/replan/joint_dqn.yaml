@@ -11,5 +11,9 @@ max_attempts: 3
 seeds_per_area: 1
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
+# Env steps per robot beyond the first after which an attempt without one solved rollout ends
+# and the next attempt starts; null trains each attempt's whole budget (it grows with the area).
+# Solved attempts in the stored MovingAI runs stopped at a median of 6,400 steps, 98 % by 14,000.
+give_up_steps: null
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
