@@ -46,8 +46,6 @@ class GoalConditionedGridEnv(GridWorldEnv):
     observation (``local`` or ``cells``, with ``window_radius`` for ``local``), reservations
     and ``start_time``."""
 
-    observation_forms: tuple[str, ...] = ("local", "cells")
-
     def __init__(
         self,
         grid: object,
@@ -57,9 +55,8 @@ class GoalConditionedGridEnv(GridWorldEnv):
         **options: Any,
     ) -> None:
         array = as_grid(grid)
-        if observation not in self.observation_forms:
-            forms = " or ".join(repr(form) for form in self.observation_forms)
-            raise ValueError(f"observation must be {forms}, got {observation!r}")
+        if observation not in ("local", "cells"):
+            raise ValueError(f"observation must be 'local' or 'cells', got {observation!r}")
         if window_radius < 1:
             raise ValueError(f"window_radius must be at least 1, got {window_radius}")
         self.task_cells = np.argwhere(largest_free_area(array))
@@ -75,18 +72,10 @@ class GoalConditionedGridEnv(GridWorldEnv):
         self.window_radius = window_radius
         self._padded_walls = np.pad(array, window_radius, constant_values=True).astype(np.int8)
         self._scale = np.array([max(array.shape[0] - 1, 1), max(array.shape[1] - 1, 1)], dtype=np.float32)
-        side = 2 * window_radius + 1
         if observation == "cells":
             self.observation_space = spaces.MultiDiscrete([array.size, array.size])
-        elif observation == "goal":
-            self.observation_space = spaces.Dict(
-                {
-                    "observation": spaces.MultiBinary(side * side),
-                    "achieved_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
-                    "desired_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
-                }
-            )
         else:
+            side = 2 * window_radius + 1
             self.observation_space = spaces.Dict(
                 {
                     "cell": spaces.Discrete(array.size),
@@ -146,19 +135,16 @@ class GoalConditionedGridEnv(GridWorldEnv):
         position, goal = self._positions[0], self.goals[0]
         if self.observation_form == "cells":
             return np.array([position[0] * cols + position[1], goal[0] * cols + goal[1]], dtype=np.int64)
-        side = 2 * self.window_radius + 1
-        walls = self._padded_walls[position[0] : position[0] + side, position[1] : position[1] + side]
-        if self.observation_form == "goal":
-            return {
-                "observation": walls.ravel().copy(),
-                "achieved_goal": (position / self._scale).astype(np.float32),
-                "desired_goal": (goal / self._scale).astype(np.float32),
-            }
         return {
             "cell": np.int64(position[0] * cols + position[1]),
             "goal_offset": ((goal - position) / self._scale).astype(np.float32),
-            "walls": walls.ravel().copy(),
+            "walls": self._walls_around(position),
         }
+
+    def _walls_around(self, position: np.ndarray) -> np.ndarray:
+        """The obstacles and map edge in the (2r+1)^2 window around ``position``, flattened."""
+        side = 2 * self.window_radius + 1
+        return self._padded_walls[position[0] : position[0] + side, position[1] : position[1] + side].ravel().copy()
 
 
 class HindsightGoalGridEnv(GoalConditionedGridEnv):
@@ -173,27 +159,37 @@ class HindsightGoalGridEnv(GoalConditionedGridEnv):
     has no distance map.
     """
 
-    observation_forms = ("goal",)
-
     def __init__(self, grid: object, window_radius: int = 2, max_episode_steps: int | None = None, **options: Any):
         if options.get("reward_shaping"):
             raise ValueError("HindsightGoalGridEnv takes no reward_shaping: relabelled goals have no distance map")
-        super().__init__(
-            grid, observation="goal", window_radius=window_radius, max_episode_steps=max_episode_steps, **options
+        if "observation" in options:
+            raise ValueError("HindsightGoalGridEnv has one observation form, the goal env's; it takes no observation")
+        super().__init__(grid, window_radius=window_radius, max_episode_steps=max_episode_steps, **options)
+        self.observation_form = "goal"
+        side = 2 * window_radius + 1
+        self.observation_space = spaces.Dict(
+            {
+                "observation": spaces.MultiBinary(side * side),
+                "achieved_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
+                "desired_goal": spaces.Box(0.0, 1.0, (2,), np.float32),
+            }
         )
 
     def step(self, action: int | np.integer) -> tuple[Any, float, bool, bool, dict]:
-        observation, _, terminated, truncated, info = super().step(action)
-        info["move_reward"] = self._move_reward(bool(info["collided"][0]))
+        observation, reward, terminated, truncated, info = super().step(action)
+        # Without shaping the step's reward is the paper's: the goal reward on arrival (which ends
+        # the episode), else the move's own, which relabelling keeps.
+        info["move_reward"] = self.move_reward if self._at_goal[0] else reward
         reward = float(self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info))
         return observation, reward, terminated, truncated, info
 
-    def _move_reward(self, collided: bool) -> float:
-        """The paper's reward of the last move, leaving out reaching the goal."""
-        if collided:
-            return self.collision_reward
-        returned = (self._positions == self.starts).all() and (self._previous_positions != self.starts).any()
-        return self.return_to_start_reward if returned else self.move_reward
+    def _observation(self) -> dict[str, np.ndarray]:
+        position, goal = self._positions[0], self.goals[0]
+        return {
+            "observation": self._walls_around(position),
+            "achieved_goal": (position / self._scale).astype(np.float32),
+            "desired_goal": (goal / self._scale).astype(np.float32),
+        }
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """Rewards for the ``goal`` form, vectorised as SB3's ``HerReplayBuffer`` calls it:

@@ -65,8 +65,7 @@ class DCTEPipeline(Pipeline):
                 f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}"
             )
         if getattr(self.replan, "func", None) is replan_jointly:
-            settings = ("seeds_per_area", "give_up_steps")
-            check_joint_settings(**{key: self.replan.keywords[key] for key in settings if key in self.replan.keywords})
+            check_joint_settings(**self.replan.keywords)
 
     def plan(
         self,

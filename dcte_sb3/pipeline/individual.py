@@ -126,10 +126,6 @@ def learn_individual_paths(
                 deadline=context.deadline,
             )
         )
-    if jobs:
-        first = jobs[0]
-        env = SingleRobotGridEnv(first.grid, first.start, first.goal, **env_options(context.agent))
-        check_model(context.agent, env, "agent.model (stage 1)")
     results = []
     resumed = []
     cache = context.cache
@@ -148,6 +144,10 @@ def learn_individual_paths(
             robot, path, steps, seconds = result
             cache.store(keys[robot], {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds})
 
+    if jobs:
+        first = jobs[0]
+        env = SingleRobotGridEnv(first.grid, first.start, first.goal, **env_options(context.agent))
+        check_model(context.agent, env, "agent.model (stage 1)")
     context.workers.run(_learn_one, jobs, finished, context.run_dir)
     env_steps = 0
     per_robot = {}

@@ -153,9 +153,10 @@ def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
     return int(round(pair_timesteps * (len(area.robots) - 1) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
 
 
-def check_joint_settings(seeds_per_area: int = 1, give_up_steps: int | None = None) -> None:
+def check_joint_settings(seeds_per_area: int = 1, give_up_steps: int | None = None, **_other: Any) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
-    calls it when it is built, so a bad value stops a run before stage 1, not in a worker."""
+    calls it with its stage-3 settings when it is built, so a bad value stops a run before
+    stage 1, not in a worker. Settings it does not name are not checked here."""
     if seeds_per_area < 1:
         raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     if give_up_steps is not None and give_up_steps < 1:

@@ -69,8 +69,8 @@ class PrioritizedOffPolicy:
         """The loss of each sample, shaped as the IS weights ``(batch, 1)``, with gradients, and
         its new priority before ``epsilon`` and ``alpha`` (``batch`` values, detached).
 
-        Same shapes as the weights, so weighting adds one multiplication to the autograd graph:
-        reshaping there cost PERDQN 10 % of a gradient step (benchmarks/per_overhead.py)."""
+        Same shapes as the weights, so weighting adds one multiplication to the autograd graph
+        and no reshapes, which every gradient step would pay for (benchmarks/per_overhead.py)."""
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         buffer = self.replay_buffer
