@@ -98,6 +98,7 @@ def encode_area(area: CollisionArea) -> dict:
         "t_start": area.t_start,
         "t_end": area.t_end,
         "conflict_cells": [list(cell) for cell in area.conflict_cells],
+        "ends": list(area.ends),
     }
 
 
@@ -109,4 +110,5 @@ def decode_area(entry: dict) -> CollisionArea:
         t_start=int(entry["t_start"]),
         t_end=int(entry["t_end"]),
         conflict_cells=as_path(entry["conflict_cells"]),
+        ends=tuple(int(end) for end in entry.get("ends", ())),
     )

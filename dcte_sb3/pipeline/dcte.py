@@ -117,7 +117,7 @@ class DCTEPipeline(Pipeline):
                     failed.append(group)
                     continue
                 area = replan.area
-                plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
+                plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
             if len(failed) == len(groups):
                 # Nothing changed, so another round would pose the same problems again.
                 robots_text = "; ".join(", ".join(str(robot + 1) for robot in group) for group in failed)

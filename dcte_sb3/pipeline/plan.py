@@ -95,7 +95,10 @@ class CollisionArea:
 
     The window is the grid rectangle ``rows[0]:rows[1]``, ``cols[0]:cols[1]`` (end exclusive)
     and the steps ``t_start..t_end`` of the current plan; each robot's segment runs from its
-    cell at ``t_start`` (local start) to its cell at ``t_end`` (local goal).
+    cell at ``t_start`` (local start) to its cell at its end step (local goal): ``t_end``, or
+    ``ends[k]`` for ``robots[k]`` when ``ends`` is given. An end before ``t_end`` cuts a robot
+    that shares its ``t_end`` cell with another earlier on its path, so that it follows the
+    other out of the window instead of meeting it there.
     """
 
     robots: tuple[int, ...]
@@ -104,6 +107,20 @@ class CollisionArea:
     t_start: int
     t_end: int
     conflict_cells: tuple[Cell, ...]
+    ends: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.ends and (
+            len(self.ends) != len(self.robots) or not all(self.t_start <= end <= self.t_end for end in self.ends)
+        ):
+            raise ValueError(
+                f"ends must give one step in t_start..t_end ({self.t_start}..{self.t_end}) per robot, got {self.ends}"
+            )
+
+    @property
+    def robot_ends(self) -> tuple[int, ...]:
+        """The step of the current plan where each robot's segment ends (its local goal)."""
+        return self.ends or (self.t_end,) * len(self.robots)
 
     @property
     def origin(self) -> Cell:

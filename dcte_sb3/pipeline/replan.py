@@ -37,7 +37,8 @@ ConfirmedAs = Literal["reservations", "static", "both"]
 class Replan:
     """Stage 3's output for one cluster: new segments for ``area.robots``, or ``None`` on failure.
 
-    Each segment runs from the robot's cell at ``area.t_start`` to its cell at ``area.t_end``.
+    Each segment runs from the robot's cell at ``area.t_start`` to its cell at its end step
+    (``area.robot_ends``).
     """
 
     area: CollisionArea
@@ -46,18 +47,35 @@ class Replan:
 
 
 def collision_area(
-    problem: PlanningProblem, plan: Plan, cluster: Sequence[int], conflicts: Sequence[Conflict], margin: int
+    problem: PlanningProblem,
+    plan: Plan,
+    cluster: Sequence[int],
+    conflicts: Sequence[Conflict],
+    margin: int,
+    max_conflict_steps: int | None = None,
 ) -> CollisionArea:
     """The window around ``cluster``'s conflicts: ``margin`` steps before the first and after the
     last, and the rectangle holding the conflict cells grown by ``margin`` and every cluster
-    robot's path over those steps."""
-    own = [c for c in conflicts if set(c.robots) <= set(cluster)]
+    robot's path over those steps.
+
+    :param max_conflict_steps: the window takes only the conflicts at most this many steps after
+        the cluster's first (``None``: all of them); the later ones are the next round's. Two
+        robots on one route in step are in conflict at every step of it, and a window over all
+        of it is a learning problem of the route's length. Cut short, the window ends with both
+        robots on one cell, so the later robot in ``cluster`` order ends where its path is a step
+        or more earlier (:attr:`CollisionArea.ends`): it leaves the window following the other.
+    """
+    own = sorted((c for c in conflicts if set(c.robots) <= set(cluster)), key=lambda c: c.t)
     if not own:
         raise ValueError(f"no conflict among robots {[r + 1 for r in cluster]}")
-    t_start = max(0, min(c.t for c in own) - margin)
+    if max_conflict_steps is not None:
+        own = [c for c in own if c.t <= own[0].t + max_conflict_steps]
+    robots = tuple(sorted(cluster))
+    t_start = max(0, own[0].t - margin)
     t_end = max(c.t + (c.kind == "swap") for c in own) + margin
+    ends = _distinct_ends(plan, robots, t_start, t_end)
     cells = [cell for c in own for cell in c.cells]
-    cells += [plan.position(robot, t) for robot in cluster for t in range(t_start, t_end + 1)]
+    cells += [plan.position(robot, t) for robot in robots for t in range(t_start, t_end + 1)]
     array = np.asarray(cells)
     rows, cols = problem.grid.shape
     conflict_rows = [cell[0] for c in own for cell in c.cells]
@@ -71,13 +89,29 @@ def collision_area(
         min(cols, max(array[:, 1].max(), max(conflict_cols) + margin) + 1),
     )
     return CollisionArea(
-        robots=tuple(sorted(cluster)),
+        robots=robots,
         rows=(int(row_range[0]), int(row_range[1])),
         cols=(int(col_range[0]), int(col_range[1])),
         t_start=int(t_start),
         t_end=int(t_end),
         conflict_cells=tuple(dict.fromkeys(tuple(map(int, cell)) for c in own for cell in c.cells)),
+        ends=() if all(end == t_end for end in ends) else ends,
     )
+
+
+def _distinct_ends(plan: Plan, robots: Sequence[int], t_start: int, t_end: int) -> tuple[int, ...]:
+    """Each robot's end step: ``t_end``, or the latest earlier step whose cell no robot before it
+    ends on (``t_end`` again when there is none; the joint env then refuses the shared goal)."""
+    taken: set = set()
+    ends = []
+    for robot in robots:
+        end = next(
+            (t for t in range(t_end, t_start - 1, -1) if plan.position(robot, t) not in taken),
+            t_end,
+        )
+        taken.add(plan.position(robot, end))
+        ends.append(end)
+    return tuple(ends)
 
 
 def conflict_partners(group: Sequence[int], conflicts: Sequence[Conflict]) -> tuple[int, ...]:
@@ -111,8 +145,8 @@ def confirmed_obstacles(
         footprint = path_footprint([plan.paths[robot] for robot in others], problem.grid.shape, safety_margin)
         static = footprint[window].copy()
         # The cluster's own local starts and goals must stay usable, even beside a confirmed path.
-        for robot in area.robots:
-            for t in (area.t_start, area.t_end):
+        for robot, end in zip(area.robots, area.robot_ends):
+            for t in (area.t_start, end):
                 static[area.to_local(plan.position(robot, t))] = False
     if confirmed_as in ("reservations", "both"):
         # Robots of other clusters may still conflict among themselves: their paths are the best
@@ -135,11 +169,11 @@ def window_env(
     unconfirmed: Sequence[int] = (),
 ) -> JointActionGridEnv:
     """The joint env of ``area``: its window of the grid, each robot from its cell at
-    ``t_start`` to its cell at ``t_end``, the confirmed robots' paths as obstacles."""
+    ``t_start`` to its cell at its end step, the confirmed robots' paths as obstacles."""
     static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin, unconfirmed)
     window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
     starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
-    goals = [area.to_local(plan.position(robot, area.t_end)) for robot in area.robots]
+    goals = [area.to_local(plan.position(robot, end)) for robot, end in zip(area.robots, area.robot_ends)]
     return JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
 
 
@@ -153,7 +187,12 @@ def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
     return int(round(pair_timesteps * (len(area.robots) - 1) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
 
 
-def check_joint_settings(seeds_per_area: int = 1, give_up_steps: int | None = None, **_other: Any) -> None:
+def check_joint_settings(
+    seeds_per_area: int = 1,
+    give_up_steps: int | None = None,
+    max_conflict_steps: int | None = None,
+    **_other: Any,
+) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
     calls it with its stage-3 settings when it is built, so a bad value stops a run before
     stage 1, not in a worker. Settings it does not name are not checked here."""
@@ -161,6 +200,8 @@ def check_joint_settings(seeds_per_area: int = 1, give_up_steps: int | None = No
         raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
     if give_up_steps is not None and give_up_steps < 1:
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
+    if max_conflict_steps is not None and max_conflict_steps < 0:
+        raise ValueError(f"max_conflict_steps must be at least 0 or null, got {max_conflict_steps}")
 
 
 def replan_jointly(
@@ -177,6 +218,7 @@ def replan_jointly(
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     give_up_steps: int | None = None,
+    max_conflict_steps: int | None = 4,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -193,13 +235,18 @@ def replan_jointly(
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
         steps per robot beyond the first ends there and the next attempt starts (``None``: each
         attempt trains its whole budget, which grows with the area).
+    :param max_conflict_steps: a window takes the group's conflicts up to this many steps after
+        its first; the later ones are left to the next round (``None``: all; see
+        :func:`collision_area`).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
     The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
-    check_joint_settings(seeds_per_area=seeds_per_area, give_up_steps=give_up_steps)
+    check_joint_settings(
+        seeds_per_area=seeds_per_area, give_up_steps=give_up_steps, max_conflict_steps=max_conflict_steps
+    )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
@@ -208,8 +255,12 @@ def replan_jointly(
         details["unconfirmed"] = [robot + 1 for robot in partners]
     env_steps = 0
     for attempt in range(max_attempts):
-        area = collision_area(problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth)
+        area = collision_area(
+            problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth, max_conflict_steps
+        )
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
+        if area.ends:
+            record["ends"] = list(area.ends)
         details["attempts"].append(record)
         make_env = functools.partial(
             window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, partners

@@ -8,19 +8,31 @@ from dcte_sb3.pipeline.conflicts import conflicts_by_partner
 from dcte_sb3.pipeline.plan import Path, Plan
 
 
-def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, segments: Sequence[Path]) -> Plan:
+def splice_paths(
+    plan: Plan,
+    robots: Sequence[int],
+    t_start: int,
+    t_end: int,
+    segments: Sequence[Path],
+    ends: Sequence[int] = (),
+) -> Plan:
     """Replace steps ``t_start..t_end`` of each robot in ``robots`` by its replanned segment.
 
     ``segments[k]`` must run from robot ``robots[k]``'s cell at ``t_start`` to its cell at
-    ``t_end``; the rest of its path follows, earlier or later by the segment's change in length.
+    ``t_end``, or at ``ends[k]`` when ``ends`` is given (a :class:`CollisionArea`'s
+    ``robot_ends``); the rest of its path follows from that step on, earlier or later by the
+    segment's change in length.
     """
     if len(robots) != len(segments):
         raise ValueError(f"{len(robots)} robots but {len(segments)} segments")
     if not 0 <= t_start <= t_end:
         raise ValueError(f"need 0 <= t_start <= t_end, got {t_start} and {t_end}")
+    ends = tuple(ends) or (t_end,) * len(robots)
+    if len(ends) != len(robots) or not all(t_start <= end <= t_end for end in ends):
+        raise ValueError(f"need one end in t_start..t_end ({t_start}..{t_end}) per robot, got {list(ends)}")
     paths = list(plan.paths)
-    for robot, segment in zip(robots, segments):
-        entry, leave = plan.position(robot, t_start), plan.position(robot, t_end)
+    for robot, segment, end in zip(robots, segments, ends):
+        entry, leave = plan.position(robot, t_start), plan.position(robot, end)
         if not segment or segment[0] != entry or segment[-1] != leave:
             raise ValueError(
                 f"robot {robot + 1}: the segment must run from {list(entry)} to {list(leave)}, "
@@ -30,7 +42,7 @@ def splice_paths(plan: Plan, robots: Sequence[int], t_start: int, t_end: int, se
         # A robot whose path ends before t_start is parked on its last cell: pad it up to t_start,
         # so that its segment starts at t_start, in step with the other robots' segments.
         before = path[:t_start] + (path[-1],) * (t_start - len(path))
-        after = path[t_end + 1 :]
+        after = path[end + 1 :]
         paths[robot] = before + tuple(segment) + after
     return Plan(tuple(paths))
 

@@ -59,7 +59,13 @@ def result_record(
         "env_steps": result.env_steps,
         "stages": [stage.to_dict() for stage in result.stages],
         "collision_areas": [
-            {"robots": [r + 1 for r in a.robots], "rows": list(a.rows), "cols": list(a.cols), "t": [a.t_start, a.t_end]}
+            {
+                "robots": [r + 1 for r in a.robots],
+                "rows": list(a.rows),
+                "cols": list(a.cols),
+                "t": [a.t_start, a.t_end],
+                "ends": list(a.robot_ends),
+            }
             for a in result.areas
         ],
         "applied_events": [{"t": e.t, "block": [list(c) for c in e.cells]} for e in result.applied_events],
