@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -48,17 +51,43 @@ class GreedyRollout:
 
 
 def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv, options: dict | None = None) -> GreedyRollout:
-    """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0 and ``options``)."""
+    """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0 and ``options``).
+
+    When the observation is a ``Discrete`` index (the ``cell`` observation), the greedy action of
+    every index comes from batched forward passes before the episode, instead of one ``predict``
+    per step: a deterministic policy's action depends on the observation alone, so the actions
+    are the same, and a rollout of up to 2 x the shortest distance + 10 steps, every
+    ``check_freq`` steps of a training, costs a few batched passes.
+    """
     obs, info = env.reset(seed=0, options=options)
+    act = _greedy_policy(model, env.observation_space)
     positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
     collided = False
     while True:
-        action, _ = model.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(int(action))
+        obs, _, terminated, truncated, info = env.step(act(obs))
         positions.append([tuple(map(int, cell)) for cell in info["positions"]])
         collided |= bool(np.any(info["collided"]))
         if terminated or truncated:
             return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
+
+
+# Observations per batched pass: bounds the one-hot batch MlpPolicy builds from Discrete indices.
+_TABLE_BATCH = 1024
+
+
+def _greedy_policy(model: BaseAlgorithm, observation_space: spaces.Space) -> Callable[[Any], int]:
+    """``model``'s greedy action for an observation: a table for a ``Discrete`` space, else ``predict``."""
+    if not isinstance(observation_space, spaces.Discrete):
+        return lambda obs: int(model.predict(obs, deterministic=True)[0])
+    start = int(observation_space.start)
+    indices = np.arange(start, start + int(observation_space.n))
+    table = np.concatenate(
+        [
+            model.predict(indices[first : first + _TABLE_BATCH], deterministic=True)[0]
+            for first in range(0, len(indices), _TABLE_BATCH)
+        ]
+    )
+    return lambda obs: int(table[int(obs) - start])
 
 
 def _better(rollout: GreedyRollout, than: GreedyRollout) -> bool:
