@@ -1,12 +1,13 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
-    python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32]
+    python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32 room64]
                                         [--agent tuned] [--variants "window (tuned)" ...]
 
 The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py``
 (two robots must pass each other by a siding while a third robot's confirmed path crosses the
 window), and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI
-room-32-32-4 (``even-1``) with 16 robots, from A* stage-1 paths so that the windows do not
+room-32-32-4 (``even-1``) with 16 robots, and the pairs of robots in step on one route of
+room-64-64-8 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do not
 depend on a learned stage. Each window is first solved by an exhaustive search over joint
 states, with the reservations, which shows it has a joint plan and how short it can be. Then
 each variant of the agent preset (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the
@@ -66,9 +67,14 @@ def first_round_groups(scenario) -> list[tuple[PlanningProblem, Plan, tuple[int,
     return [(problem, plan, group) for group in groups]
 
 
+# The window settings of the default stage 3, for the search and the trainings alike.
+STAGE3 = load_group_config("pipeline/replan", "joint_dqn")
+WINDOW = {"margin": STAGE3.margin, "max_conflict_steps": STAGE3.max_conflict_steps}
+
+
 def shortest_joint_plan(problem, plan, group) -> int | None:
     """Fewest steps to a joint plan in the window's joint env of the tuned preset."""
-    area = collision_area(problem, plan, group, detect_conflicts(plan), margin=2)
+    area = collision_area(problem, plan, group, detect_conflicts(plan), **WINDOW)
     _, options = joint_agent(load_group_config("agent", "tuned"))
     solution = shortest_solution(window_env(problem, plan, area, options))
     return None if solution is None else len(solution)
@@ -78,7 +84,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
-    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32"])
+    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64"])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
     parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
     args = parser.parse_args()
@@ -93,6 +99,15 @@ def main() -> None:
         elif name == "room32":
             groups = first_round_groups(load_scenario("movingai/room-32-32-4-even-1.scen", num_robots=16))
             cases += [(f"room32 robots {g[0] + 1}-{g[1] + 1}", p, pl, g) for p, pl, g in groups]
+        elif name == "room64":
+            # the groups of robots in step on one route, the longest windows of the first round
+            for scen in ("even-2", "even-5"):
+                groups = first_round_groups(load_scenario(f"movingai/room-64-64-8-{scen}.scen", num_robots=16))
+                cases += [
+                    (f"room64 {scen} robots {g[0] + 1}-{g[1] + 1}", p, pl, g)
+                    for p, pl, g in groups
+                    if sum(set(c.robots) == set(g) for c in detect_conflicts(pl)) > 4
+                ]
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
     print("|---|---|" + "---|" * len(args.variants))
     for name, problem, plan, group in cases:
@@ -105,9 +120,8 @@ def main() -> None:
             agent.joint_timesteps = args.budget
             solved = []
             for seed in range(args.seeds):
-                replan = replan_jointly(
-                    problem, plan, group, detect_conflicts(plan), RunContext(agent=agent, seed=seed), max_attempts=1
-                )
+                context = RunContext(agent=agent, seed=seed)
+                replan = replan_jointly(problem, plan, group, detect_conflicts(plan), context, max_attempts=1, **WINDOW)
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""

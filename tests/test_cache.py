@@ -43,3 +43,5 @@ def test_a_stage3_result_round_trips():
     again = _decode_replan(_encode_replan(replan))
     assert again.area == area and again.segments == replan.segments
     assert again.report.env_steps == 900 and again.report.details["resumed"] is True
+    with_ends = CollisionArea((0, 2), (1, 4), (0, 3), 2, 6, ((2, 2),), ends=(6, 5))
+    assert _decode_replan(_encode_replan(Replan(with_ends, None, replan.report))).area == with_ends

@@ -31,6 +31,23 @@ def test_splice_checks_the_segment_ends():
         splice_paths(plan, [0], 1, 3, [((0, 1),), ((0, 1),)])
 
 
+def test_a_robot_with_an_earlier_end_continues_its_path_from_that_step():
+    # robots 0 and 1 enter row 1 at t = 1 and run it in step; robot 1's segment ends at its cell
+    # of t = 2, so it follows robot 0 a step behind for the rest of the route
+    plan = Plan.from_lists([[(0, 0), *row_path(1, range(6))], [(2, 0), *row_path(1, range(5))]])
+    assert [c.t for c in detect_conflicts(plan)] == [1, 2, 3, 4, 5]
+    lead = ((0, 0), (1, 0), (1, 1), (1, 2))
+    follow = ((2, 0), (2, 0), (1, 0), (1, 1))
+    spliced = splice_paths(plan, [0, 1], 0, 3, [lead, follow], ends=[3, 2])
+    assert spliced.paths[1] == follow + tuple(row_path(1, range(2, 5)))
+    assert spliced.paths[0] == plan.paths[0]
+    assert detect_conflicts(spliced) == []
+    with pytest.raises(ValueError, match="must run from \\[2, 0\\] to \\[1, 1\\]"):
+        splice_paths(plan, [0, 1], 0, 3, [lead, lead], ends=[3, 2])
+    with pytest.raises(ValueError, match="one end in t_start..t_end"):
+        splice_paths(plan, [0, 1], 0, 3, [lead, follow], ends=[3, 4])
+
+
 def test_needless_waits_and_loops_are_dropped():
     looping = [(0, 0), (0, 1), (1, 1), (0, 1), (0, 1), (0, 2), (0, 2)]
     plan = remove_needless_waits(Plan.from_lists([looping]))
