@@ -11,7 +11,7 @@ from dcte_sb3.config import load_group_config
 from dcte_sb3.envs.codec import decode_joint_action
 from dcte_sb3.envs.search import shortest_solution
 from dcte_sb3.pipeline.conflicts import detect_conflicts
-from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env
 from dcte_sb3.pipeline.splice import splice_paths
@@ -100,3 +100,46 @@ def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
     assert shortest_solution(window_env(problem, plan, area, options)) is None
     solution = shortest_solution(window_env(problem, plan, area, options, unconfirmed=(0, 2, 4)))
     assert solution is not None and len(solution) == 5
+
+
+# Two robots enter a one-cell corridor from above and below at t = 1 and run it east in step, to
+# goals one cell apart: a vertex conflict at every step from 1 to 13.
+LANE_ROWS = [".@@@@@@@@@@@@@", "..............", ".@@@@@@@@@@@@@"]
+LANE = np.array([[cell == "@" for cell in row] for row in LANE_ROWS])
+
+
+def in_step():
+    plan = Plan((((0, 0),) + tuple((1, col) for col in range(14)), ((2, 0),) + tuple((1, col) for col in range(13))))
+    problem = PlanningProblem(LANE, ((0, 0), (2, 0)), ((1, 13), (1, 12)))
+    return problem, plan
+
+
+def test_a_window_over_robots_in_step_is_cut_and_the_later_robot_ends_behind():
+    problem, plan = in_step()
+    conflicts = detect_conflicts(plan)
+    assert [c.t for c in conflicts] == list(range(1, 14))
+    whole = collision_area(problem, plan, (0, 1), conflicts, margin=2)
+    assert (whole.t_start, whole.t_end, whole.ends) == (0, 15, ())
+    area = collision_area(problem, plan, (0, 1), conflicts, margin=2, max_conflict_steps=4)
+    # conflicts 1..5, two steps either side; at t = 7 both robots are on (1, 6)
+    assert (area.t_start, area.t_end) == (0, 7)
+    assert area.ends == (7, 6) and area.robot_ends == (7, 6)
+    assert area.cols[1] <= 9
+    with pytest.raises(ValueError, match="one step in t_start..t_end"):
+        CollisionArea(area.robots, area.rows, area.cols, area.t_start, area.t_end, area.conflict_cells, ends=(7, 8))
+    _, options = joint_agent(agent())
+    solution = shortest_solution(window_env(problem, plan, area, options))
+    assert solution is not None and len(solution) == 7  # robot 2 waits one step and follows
+
+
+@pytest.mark.slow
+def test_the_joint_learner_puts_robots_in_step_one_behind_the_other():
+    problem, plan = in_step()
+    conflicts = detect_conflicts(plan)
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0))
+    assert replan.segments is not None, replan.report.details["attempts"]
+    assert replan.report.env_steps <= 15000
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    assert detect_conflicts(spliced) == []  # the whole route, not only the window
+    assert [path[-1] for path in spliced.paths] == [(1, 13), (1, 12)]
