@@ -17,7 +17,7 @@ safety_margin: 0                   # cells around confirmed paths that are obsta
 give_up_steps: null
 # A window takes a group's conflicts up to this many steps after its first; later ones are the
 # next round's (null: all). Two robots on one route in step conflict at every step of it: such
-# windows (15 to 110 steps) failed 24 of 27 attempts in the stored MovingAI runs, where windows
+# windows (10 to 109 steps) failed 24 of 27 attempts in the stored MovingAI runs, where windows
 # under 10 steps solved 98 %. The later robot then leaves the window a step behind the other.
 max_conflict_steps: 4
 env: {}                            # joint-env options over the agent's env and joint_env
