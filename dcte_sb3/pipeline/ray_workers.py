@@ -11,7 +11,9 @@ file system) they are in place already; otherwise the task sends back every file
 and this process writes them into the run directory. A marker file that this process writes into
 the run directory, with a token of its own, tells a task which case it is in.
 
-Ctrl-C, SIGTERM and the run's time limit cancel the remote tasks (``ray.cancel(force=True)``).
+Ctrl-C, SIGTERM and the run's time limit stop the remote tasks: a local Ray that the run started
+is shut down with them when the run ends, and on a cluster they are cancelled
+(``ray.cancel(force=True)``).
 Seeds are per robot and per group, and each task runs one torch thread, so a seed gives the same
 paths here as with ``workers=local``.
 """
@@ -76,6 +78,7 @@ class RayWorkers:
     max_in_flight: int | None = None
     name: str = "ray"
     _started_ray: bool = field(default=False, init=False, repr=False)
+    _owns_cluster: bool = field(default=False, init=False, repr=False)
     _token: str = field(default_factory=lambda: secrets.token_hex(16), init=False, repr=False)
     _markers: set[Path] = field(default_factory=set, init=False, repr=False)
 
@@ -109,6 +112,7 @@ class RayWorkers:
             for number, handler in handlers.items():
                 signal.signal(number, handler)
             self._started_ray = True
+            self._owns_cluster = self.address is None
         return ray
 
     def run(
@@ -147,8 +151,13 @@ class RayWorkers:
                         _write_files(output_dir, files)
                     finished(job, result)
         except BaseException:
-            for ref in running:
-                ray.cancel(ref, force=True)
+            # A local Ray that this run started stops its tasks when close() shuts it down.
+            # Cancelling them as well races with a task that finishes at that moment, a Ray bug
+            # that aborts the driver before its exit status (ray-project/ray#54798); tasks on a
+            # cluster outlive the driver, so there they are cancelled.
+            if not self._owns_cluster:
+                for ref in running:
+                    ray.cancel(ref, force=True)
             raise
 
     def close(self) -> None:
@@ -159,7 +168,7 @@ class RayWorkers:
             import ray
 
             ray.shutdown()
-            self._started_ray = False
+            self._started_ray = self._owns_cluster = False
 
 
 def _write_files(root: Path, files: dict[str, bytes]) -> None:
