@@ -102,7 +102,7 @@ def collision_area(
 def _distinct_ends(plan: Plan, robots: Sequence[int], t_start: int, t_end: int) -> tuple[int, ...]:
     """Each robot's end step: ``t_end``, or the latest earlier step whose cell no robot before it
     ends on (``t_end`` again when there is none; the joint env then refuses the shared goal)."""
-    taken: set = set()
+    taken: set[tuple[int, int]] = set()
     ends = []
     for robot in robots:
         end = next(
