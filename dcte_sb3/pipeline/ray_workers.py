@@ -78,7 +78,6 @@ class RayWorkers:
     max_in_flight: int | None = None
     name: str = "ray"
     _started_ray: bool = field(default=False, init=False, repr=False)
-    _owns_cluster: bool = field(default=False, init=False, repr=False)
     _token: str = field(default_factory=lambda: secrets.token_hex(16), init=False, repr=False)
     _markers: set[Path] = field(default_factory=set, init=False, repr=False)
 
@@ -112,7 +111,6 @@ class RayWorkers:
             for number, handler in handlers.items():
                 signal.signal(number, handler)
             self._started_ray = True
-            self._owns_cluster = self.address is None
         return ray
 
     def run(
@@ -155,7 +153,7 @@ class RayWorkers:
             # Cancelling them as well races with a task that finishes at that moment, a Ray bug
             # that aborts the driver before its exit status (ray-project/ray#54798); tasks on a
             # cluster outlive the driver, so there they are cancelled.
-            if not self._owns_cluster:
+            if not (self._started_ray and self.address is None):
                 for ref in running:
                     ray.cancel(ref, force=True)
             raise
@@ -168,7 +166,7 @@ class RayWorkers:
             import ray
 
             ray.shutdown()
-            self._started_ray = self._owns_cluster = False
+            self._started_ray = False
 
 
 def _write_files(root: Path, files: dict[str, bytes]) -> None:
