@@ -2,8 +2,12 @@
 
     python benchmarks/per_overhead.py [--seeds 10] [--agent tuned] [--scenarios paper3 warehouse]
 
-1. Throughput: env steps per second of both on the same env and seeds, in one run, full budget
-   (no early stopping), reported as a ratio. Target: PER costs at most 15 % at batch 32.
+Each part runs three learners: PERDQN (default ``batches_per_draw``), PERDQN with
+``batches_per_draw=1`` (priorities written back after every gradient step) and SB3's DQN.
+
+1. Throughput: env steps per second of each on the same env and seeds, in one run, full budget
+   (no early stopping), reported as a ratio to DQN's. Target (issue 16): PER costs at most 10 %
+   on the tuned preset.
 2. Steps to solve: env steps until the greedy rollout first reaches the goal (checked every
    100 steps), for every single robot of each scenario over ``--seeds`` seeds, with and without PER;
    a run that never solves counts at its budget (the agent's stage-1 budget for the robot).
@@ -12,14 +16,16 @@
 4. Optimizer: milliseconds per PERDQN gradient step (``train``) on a 32 x 32 room with the
    preset's network, with torch's fused CPU Adam (the tuned preset) and with the default one.
 5. Train: where a gradient step's time goes, DQN's ``train`` on its uniform buffer against
-   PERDQN's on the prioritized one (alpha 0, uniform priorities, and the preset's alpha), on the
-   same filled buffer, network and batches; with the time of the buffer's ``sample`` and
-   ``update_priorities`` apart. Target (issue 16): PER costs at most 10 % per gradient step.
+   PERDQN's on the prioritized one (alpha 0, uniform priorities, and the preset's alpha, with
+   the default ``batches_per_draw`` and with 1: priorities written back after every step), on
+   the same filled buffer, network and batches; with the time of the buffer's ``sample`` and
+   ``update_priorities`` apart (hot: called in a loop of their own). Target (issue 16): PER costs at most 10 % per gradient step.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import statistics
@@ -66,7 +72,11 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)
     agent = load_group_config("agent", args.agent)
-    factories = {"PERDQN + PER": model_factory(agent), "DQN (uniform)": uniform_factory(agent)}
+    factories = {
+        "PERDQN + PER": model_factory(agent),
+        "PERDQN + PER, batches_per_draw 1": functools.partial(model_factory(agent), batches_per_draw=1),
+        "DQN (uniform)": uniform_factory(agent),
+    }
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, 1 torch thread, Python {platform.python_version()}")
     print(f"agent: {args.agent}, n_envs {agent.n_envs}, batch {agent.model.batch_size}\n")
 
@@ -112,13 +122,14 @@ def train_step_breakdown(agent, steps: int = 2000, repeats: int = 5) -> None:
     options = env_options(agent)
     batch = int(agent.model.batch_size)
     models = {}
-    for name, factory, alpha in (
-        ("DQN, uniform ReplayBuffer", uniform_factory(agent), None),
-        ("PERDQN, alpha 0", model_factory(agent), 0.0),
-        (f"PERDQN, alpha {agent.model.replay_buffer_kwargs.alpha}", model_factory(agent), None),
+    alpha = agent.model.replay_buffer_kwargs.alpha
+    for name, factory, extra in (
+        ("DQN, uniform ReplayBuffer", uniform_factory(agent), {}),
+        ("PERDQN, alpha 0", model_factory(agent), {"replay_buffer_kwargs": {"alpha": 0.0, "beta0": 0.4}}),
+        (f"PERDQN, alpha {alpha}", model_factory(agent), {}),
+        (f"PERDQN, alpha {alpha}, batches_per_draw 1", model_factory(agent), {"batches_per_draw": 1}),
     ):
         env = make_vec_env(lambda: scenario_env(room, "single", 0, **options), n_envs=agent.n_envs, seed=0)
-        extra = {} if alpha is None else {"replay_buffer_kwargs": {"alpha": alpha, "beta0": 0.4}}
         model = factory(env=env, seed=0, **extra)
         model.learn(5000)
         model.set_logger(configure(None, []))
@@ -131,7 +142,7 @@ def train_step_breakdown(agent, steps: int = 2000, repeats: int = 5) -> None:
             start = time.perf_counter()
             models[name].train(steps, batch)
             times[name].append(1000 * (time.perf_counter() - start) / steps)
-        buffer = models[names[-1]].replay_buffer
+        buffer = models[names[2]].replay_buffer
         start = time.perf_counter()
         samples = [buffer.sample(batch) for _ in range(steps)]
         parts["sample"].append(1000 * (time.perf_counter() - start) / steps)
@@ -194,8 +205,11 @@ def throughput(agent, factories, total_timesteps: int, seeds: int = 4) -> None:
     print("| learner | env steps/s |\n|---|---|")
     for name, rate in rates.items():
         print(f"| {name} | {rate:,.0f} |")
-    ratio = rates["PERDQN + PER"] / rates["DQN (uniform)"]
-    print(f"\nPER throughput ratio: {ratio:.3f} (cost {100 * (1 - ratio):.1f} %; target <= 15 %)\n")
+    print()
+    for name in names[:-1]:
+        ratio = rates[name] / rates["DQN (uniform)"]
+        print(f"{name}: throughput ratio {ratio:.3f} (cost {100 * (1 - ratio):.1f} %; target <= 10 %)")
+    print()
 
 
 def steps_to_solve(agent, factories, scenarios: list[str], seeds: int) -> None:

@@ -98,6 +98,48 @@ def test_importance_sampling_weights_formula():
     assert batch.weights.max() == pytest.approx(1.0)
 
 
+def test_batches_drawn_at_once_are_each_sampled_by_priority_with_their_own_weights():
+    np.random.seed(0)
+    buffer = make_buffer(size=8, alpha=1.0, beta0=0.5)
+    fill(buffer, 4)
+    buffer.update_priorities(np.arange(4), np.array([1.0, 2.0, 3.0, 6.0]))
+    priorities = buffer.tree.priorities[:4]
+    counts = np.zeros((3, 4))
+    for _ in range(300):
+        batches = buffer.sample_batches(8, 3)
+        assert len(batches) == 3
+        for k, batch in enumerate(batches):
+            assert batch.weights.shape == (8, 1) and batch.indices.shape == (8,)
+            np.testing.assert_allclose(batch.rewards.numpy().ravel(), 10.0 * batch.indices)
+            # IS weights over the batch's own maximum, as one sample() gives them
+            raw = (4 * priorities[batch.indices] / priorities.sum()) ** -0.5
+            np.testing.assert_allclose(batch.weights.numpy().ravel(), raw / raw.max(), rtol=1e-6)
+            counts[k] += np.bincount(batch.indices, minlength=4)
+    for k in range(3):
+        assert chisquare(counts[k], priorities / priorities.sum() * counts[k].sum()).pvalue > SIGNIFICANCE
+
+
+def test_batches_of_one_draw_are_normalised_apart():
+    # Two strata of 6 each: the second value always lands on transition 3 (priority 6), the first
+    # on 0, 1 or 2, so a batch's largest weight is 1 only if it is normalised on its own.
+    np.random.seed(1)
+    buffer = make_buffer(size=8, alpha=1.0, beta0=1.0)
+    fill(buffer, 4)
+    buffer.update_priorities(np.arange(4), np.array([1.0, 2.0, 3.0, 6.0]))
+    firsts = set()
+    for batch in buffer.sample_batches(2, 40):
+        assert batch.indices[1] == 3 and batch.weights.max().item() == pytest.approx(1.0)
+        firsts.add(int(batch.indices[0]))
+    assert firsts == {0, 1, 2}
+
+
+def test_a_transition_given_twice_takes_its_last_td_error():
+    buffer = make_buffer(size=8, alpha=1.0)
+    fill(buffer, 3)
+    buffer.update_priorities(np.array([1, 2, 1]), np.array([5.0, 3.0, 7.0]))
+    np.testing.assert_allclose(buffer.tree.priorities[1:3], np.array([7.0, 3.0]) + buffer.epsilon)
+
+
 def test_new_transitions_get_the_maximum_priority():
     buffer = make_buffer(size=8, alpha=1.0)
     fill(buffer, 2)
@@ -202,6 +244,11 @@ def test_dict_buffer_samples_by_priority_and_keeps_keys_aligned():
     np.testing.assert_array_equal(batch.next_observations["cell"].numpy().ravel(), step + 8 * env + 1)
     np.testing.assert_allclose(batch.rewards.numpy().ravel(), 10.0 * step + env)
     assert (step == 3).mean() > 0.95 and batch.weights.shape == (500, 1)
+    for batch in buffer.sample_batches(50, 3):  # drawn at once, split key by key
+        step, env = np.divmod(batch.indices, 2)
+        np.testing.assert_array_equal(batch.observations["cell"].numpy().ravel(), step + 8 * env)
+        np.testing.assert_array_equal(batch.next_observations["cell"].numpy().ravel(), step + 8 * env + 1)
+        assert batch.observations["offset"].shape == (50, 2) and batch.weights.shape == (50, 1)
     with pytest.raises(ValueError, match="needs a Dict observation space"):
         PrioritizedDictReplayBuffer(16, OBS, ACT)
 
@@ -219,11 +266,11 @@ def test_n_step_samples_are_sb3s_n_step_transitions():
             done = np.array([float(step in (4, 7))])
             infos = [{"TimeLimit.truncated": step == 7}]
             buffer.add(obs, obs + 0.01, np.array([step % 4]), np.array([float(step + 1)]), done, infos)
-    batch = ours.sample(400)
-    positions = batch.indices  # one env: the tree index is the slot
-    reference = theirs._get_samples(positions)
-    for field in ("observations", "actions", "next_observations", "dones", "rewards", "discounts"):
-        np.testing.assert_allclose(getattr(batch, field).numpy(), getattr(reference, field).numpy(), err_msg=field)
+    for batch in [ours.sample(400), *ours.sample_batches(200, 2)]:
+        reference = theirs._get_samples(batch.indices)  # one env: the tree index is the slot
+        for field in ("observations", "actions", "next_observations", "dones", "rewards", "discounts"):
+            np.testing.assert_allclose(getattr(batch, field).numpy(), getattr(reference, field).numpy(), err_msg=field)
+    positions = batch.indices
     # e.g. slot 3: rewards 4 then 5, the episode ends at 4: return 4 + 0.5 * 5, no bootstrap
     row = np.flatnonzero(positions == 3)[0]
     assert batch.rewards[row].item() == pytest.approx(6.5) and batch.dones[row].item() == 1.0

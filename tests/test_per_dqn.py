@@ -187,7 +187,7 @@ def _model_with_batch(weights, rewards, seed=0):
         weights=th.tensor(weights, dtype=th.float32).reshape(-1, 1),
         indices=np.array([0, 1]),
     )
-    buffer.sample = lambda batch_size, env=None: batch
+    buffer.sample_batches = lambda batch_size, n_batches, env=None: [batch] * n_batches
     return model, batch
 
 
@@ -216,6 +216,24 @@ def test_written_back_priorities_are_the_batchs_own_td_errors():
     model.train(gradient_steps=1, batch_size=2)
     expected = (np.abs((target - q).numpy()) + buffer.epsilon) ** buffer.alpha
     np.testing.assert_allclose(buffer.tree.priorities[:2], expected, rtol=1e-5)
+
+
+def test_priorities_are_written_back_after_each_draw_of_batches_per_draw_batches(tmp_path):
+    model = PERDQN("MlpPolicy", vec_env(n_envs=1), seed=0, batches_per_draw=4, **HYPERPARAMETERS)
+    model.learn(200)
+    buffer = model.replay_buffer
+    draws, writes = [], []
+    sample_batches, update_priorities = buffer.sample_batches, buffer.update_priorities
+    buffer.sample_batches = lambda batch_size, n, env=None: draws.append(n) or sample_batches(batch_size, n, env)
+    buffer.update_priorities = lambda indices, errors: writes.append(len(indices)) or update_priorities(indices, errors)
+    before = buffer.tree.priorities.copy()
+    model.train(gradient_steps=10, batch_size=8)
+    assert draws == [4, 4, 2] and writes == [32, 32, 16]
+    assert not np.array_equal(before, buffer.tree.priorities)
+    model.save(tmp_path / "model.zip")
+    assert PERDQN.load(tmp_path / "model.zip").batches_per_draw == 4
+    with pytest.raises(ValueError, match="batches_per_draw must be at least 1"):
+        PERDQN("MlpPolicy", vec_env(n_envs=1), batches_per_draw=0)
 
 
 def test_beta_reaches_final_beta_at_the_end_of_the_budget():

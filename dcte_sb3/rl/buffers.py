@@ -22,6 +22,7 @@ indexed ``pos * n_envs + env``.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -58,6 +59,18 @@ class PrioritizedDictReplayBufferSamples(NamedTuple):
     discounts: th.Tensor | None
     weights: th.Tensor
     indices: np.ndarray
+
+
+def _split(value: Any, n_batches: int) -> list[Any]:
+    """A sample field cut into ``n_batches`` consecutive batches (views, no copies)."""
+    if value is None:
+        return [None] * n_batches
+    if isinstance(value, dict):
+        parts = {key: _split(part, n_batches) for key, part in value.items()}
+        return [{key: part[batch] for key, part in parts.items()} for batch in range(n_batches)]
+    if isinstance(value, np.ndarray):
+        return np.split(value, n_batches)
+    return list(value.chunk(n_batches))
 
 
 class PrioritizedSampling:
@@ -118,21 +131,49 @@ class PrioritizedSampling:
         progress = min(max(progress, 0.0), 1.0)
         self.beta = self.beta0 + progress * (self.final_beta - self.beta0)
 
-    def _draw(self, batch_size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Stratified proportional sampling: one draw from each of ``batch_size`` equal slices of
-        the total. Returns positions, env indices, the tree indices and the IS weights."""
+    def _draw(self, batch_size: int, n_batches: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``n_batches`` batches of stratified proportional sampling, one after the other: each
+        draws once from each of ``batch_size`` equal slices of the total. Returns positions, env
+        indices, the tree indices and the IS weights (normalised within each batch)."""
         if self.n_transitions == 0:
             raise ValueError(f"cannot sample from an empty {type(self).__name__}")
         total = self.tree.total
-        values = (np.arange(batch_size) + np.random.random(batch_size)) * (total / batch_size)
+        strata = np.tile(np.arange(batch_size), n_batches)
+        values = (strata + np.random.random(batch_size * n_batches)) * (total / batch_size)
         indices, priorities = self.tree.find(values)
-        # (N * P(i)) ** -beta over its batch maximum, which is the smallest priority's
-        weights = (priorities / priorities.min()) ** -self.beta
+        # (N * P(i)) ** -beta over its batch maximum, which is the batch's smallest priority's
+        priorities = priorities.reshape(n_batches, batch_size)
+        weights = (priorities / priorities.min(axis=1, keepdims=True)) ** -self.beta
         positions, env_indices = np.divmod(indices, self.n_envs)
         return positions, env_indices, indices, weights.astype(np.float32).reshape(-1, 1)
 
+    def sample_batches(self, batch_size: int, n_batches: int, env: VecNormalize | None = None) -> list[Any]:
+        """``n_batches`` batches as :meth:`sample` returns them, all drawn from the current
+        priorities and gathered in one pass, as if sampled one after the other with no
+        :meth:`update_priorities` between them (:class:`~dcte_sb3.PERDQN` trains on them in turn).
+
+        One draw and one gather cost about what one :meth:`sample` does: the sum tree's numpy
+        calls between torch's gradient steps run cold, and this pays them once per draw
+        (benchmarks/per_overhead.py)."""
+        samples = self._sample_drawn(*self._draw(batch_size, n_batches), env)
+        if n_batches == 1:
+            return [samples]
+        fields = [_split(value, n_batches) for value in samples]
+        return [type(samples)(*(field[batch] for field in fields)) for batch in range(n_batches)]
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> Any:
+        """A batch of ``batch_size`` transitions drawn by priority, with their IS weights and indices."""
+        return self._sample_drawn(*self._draw(batch_size), env)
+
+    @abstractmethod
+    def _sample_drawn(
+        self, positions: np.ndarray, env_indices: np.ndarray, indices: np.ndarray, weights: np.ndarray, env: Any
+    ) -> Any:
+        """The samples at the drawn ``positions`` and ``env_indices``, with ``weights`` and ``indices``."""
+
     def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray | th.Tensor) -> None:
-        """Set the priorities of the transitions ``indices`` (as sampled) from their new TD errors."""
+        """Set the priorities of the transitions ``indices`` (as sampled) from their new TD errors;
+        for an index given more than once, the last TD error counts."""
         if isinstance(td_errors, th.Tensor):
             td_errors = td_errors.detach().cpu().numpy()
         priorities = np.abs(np.asarray(td_errors, dtype=np.float64)).ravel() + self.epsilon
@@ -140,8 +181,11 @@ class PrioritizedSampling:
         if not np.isfinite(largest):
             raise ValueError("TD errors must be finite to become priorities")
         self.max_priority = max(self.max_priority, largest)
-        # A transition sampled twice in one batch has one TD error, so the unchecked write is safe.
-        self.tree.write(np.asarray(indices, dtype=np.int64), priorities**self.alpha)
+        # A transition drawn in several batches of one draw (sample_batches) has several TD
+        # errors: the last, from the latest network, wins.
+        indices = np.asarray(indices, dtype=np.int64).ravel()
+        unique, last = np.unique(indices[::-1], return_index=True)
+        self.tree.write(unique, priorities[len(indices) - 1 - last] ** self.alpha)
 
     def _observations_at(
         self, positions: np.ndarray, next_positions: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
@@ -231,8 +275,7 @@ class PrioritizedReplayBuffer(PrioritizedSampling, ReplayBuffer):
             # slot pos (the next to be written) now holds the new next observation, not its own
             self.tree.write(self._slot_indices(self.pos), np.zeros(self.n_envs))
 
-    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedReplayBufferSamples:
-        positions, env_indices, indices, weights = self._draw(batch_size)
+    def _sample_drawn(self, positions, env_indices, indices, weights, env) -> PrioritizedReplayBufferSamples:
         samples = self._flat_samples(positions, env_indices, positions, env)
         return PrioritizedReplayBufferSamples(*samples, None, self.to_torch(weights), indices)
 
@@ -287,8 +330,7 @@ class PrioritizedDictReplayBuffer(PrioritizedSampling, DictReplayBuffer):
             {key: self.to_torch(value) for key, value in next_observations.items()},
         )
 
-    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedDictReplayBufferSamples:  # type: ignore[override]
-        positions, env_indices, indices, weights = self._draw(batch_size)
+    def _sample_drawn(self, positions, env_indices, indices, weights, env) -> PrioritizedDictReplayBufferSamples:
         samples = self._flat_samples(positions, env_indices, positions, env)
         return PrioritizedDictReplayBufferSamples(*samples, None, self.to_torch(weights), indices)
 
@@ -335,8 +377,7 @@ class PrioritizedNStepReplayBuffer(PrioritizedSampling, NStepReplayBuffer):
         )
         self._setup_priorities(alpha, beta0, final_beta, epsilon)
 
-    def sample(self, batch_size: int, env: VecNormalize | None = None) -> PrioritizedReplayBufferSamples:
-        positions, env_indices, indices, weights = self._draw(batch_size)
+    def _sample_drawn(self, positions, env_indices, indices, weights, env) -> PrioritizedReplayBufferSamples:
         # As SB3: the slot before pos is the newest; treat it as truncated (if not done) while
         # sampling, so that no n-step window runs on into the oldest transitions behind it.
         newest = self.pos - 1

@@ -29,7 +29,21 @@ class PrioritizedOffPolicy:
     importance-sampling weights and writes the samples' new priorities back; beta is annealed
     over the ``learn()`` budget. With a buffer that is not prioritized, ``train`` is the
     algorithm's own.
+
+    :param batches_per_draw: How many gradient steps' batches are drawn at once from the same
+        priorities (:meth:`PrioritizedSampling.sample_batches`), their new priorities written
+        back after the last of them. 1 writes them back after every step, as Schaul et al.; the
+        default 8 covers a call of ``train`` of this toolkit's presets (4 or 8 gradient steps
+        per 32 new transitions) and costs a PER gradient step about 0.15 of DQN's (the sum
+        tree's numpy calls run cold between torch's steps, so their number counts;
+        benchmarks/per_overhead.py), with no change in steps to solve there.
     """
+
+    def __init__(self, *args: Any, batches_per_draw: int = 8, **kwargs: Any) -> None:
+        if batches_per_draw < 1:
+            raise ValueError(f"batches_per_draw must be at least 1, got {batches_per_draw}")
+        self.batches_per_draw = batches_per_draw
+        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
 
     # set by the SB3 algorithm this is mixed into
     replay_buffer: Any
@@ -86,28 +100,32 @@ class PrioritizedOffPolicy:
         # SB3 clips over policy.parameters(), which walks both networks' modules at every step.
         parameters = [p for group in optimizer.param_groups for p in group["params"]]
         losses, td_errors = [], []
-        for _ in range(gradient_steps):
-            replay_data = buffer.sample(batch_size, env=self._vec_normalize_env)
-            # n-step samples bring their own discount, gamma ** (steps taken)
-            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-            per_sample, priorities = self._per_sample_loss(replay_data, discounts)
-            loss = (replay_data.weights * per_sample).mean()
-            losses.append(loss.item())
+        for first in range(0, gradient_steps, self.batches_per_draw):
+            n_batches = min(self.batches_per_draw, gradient_steps - first)
+            batches = buffer.sample_batches(batch_size, n_batches, env=self._vec_normalize_env)
+            new_priorities = []
+            for replay_data in batches:
+                # n-step samples bring their own discount, gamma ** (steps taken)
+                discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+                per_sample, priorities = self._per_sample_loss(replay_data, discounts)
+                loss = (replay_data.weights * per_sample).mean()
+                losses.append(loss.item())
+                new_priorities.append(priorities)
 
-            optimizer.zero_grad()
-            loss.backward()
-            if self.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
-            optimizer.step()
+                optimizer.zero_grad()
+                loss.backward()
+                if self.max_grad_norm is not None:
+                    th.nn.utils.clip_grad_norm_(parameters, self.max_grad_norm)
+                optimizer.step()
 
-            errors = priorities.cpu().numpy().ravel()
-            buffer.update_priorities(replay_data.indices, errors)
-            td_errors.append(errors.mean())
+            errors = th.cat(new_priorities).cpu().numpy().ravel()
+            buffer.update_priorities(np.concatenate([replay_data.indices for replay_data in batches]), errors)
+            td_errors.append(errors)
 
         self._n_updates += gradient_steps
         logger = self.logger  # type: ignore[attr-defined]
         logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         logger.record("train/loss", np.mean(losses))
-        logger.record("train/td_error", np.mean(td_errors))
+        logger.record("train/td_error", np.concatenate(td_errors).mean())
         logger.record("train/beta", buffer.beta)
         logger.record("train/mean_priority", buffer.mean_priority)
