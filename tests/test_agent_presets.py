@@ -1,9 +1,10 @@
 import pytest
+from omegaconf import OmegaConf, open_dict
 
 from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import scenario_env
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.rl.agent import env_options, joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
 
 
@@ -25,6 +26,17 @@ def test_agent_presets_build_their_prioritized_learner(paper3, name, algorithm):
     model = model_factory(agent)(env=env, seed=0)
     assert type(model) is algorithm and isinstance(model.replay_buffer, PrioritizedReplayBuffer)
     assert model.batch_size == 32
+
+
+def test_joint_model_may_set_a_key_the_model_section_lacks(paper3):
+    agent = load_group_config("agent", "tuned")
+    OmegaConf.set_struct(agent, True)  # as Hydra composes it
+    with open_dict(agent):
+        agent.joint_model.batches_per_draw = 1
+    joint, options = joint_agent(agent)
+    assert joint.model.batches_per_draw == 1 and "batches_per_draw" not in agent.model
+    model = model_factory(joint)(env=scenario_env(paper3, "joint", [0, 1], **options), seed=0)
+    assert model.batches_per_draw == 1 and model.gradient_steps == joint.model.gradient_steps == 8
 
 
 def test_unknown_preset_names_the_available_ones():

@@ -45,6 +45,10 @@ def joint_agent(
     """The agent and env options of joint-action training: ``model`` and ``env`` over the
     agent's ``joint_model`` and ``joint_env`` sections, over its ``model`` and ``env``."""
     joint = agent.copy()
-    joint.model = OmegaConf.merge(agent.model, agent.get("joint_model") or {}, model or {})
+    # Hydra's configs are in struct mode: without this, a joint_model key that model lacks
+    # (e.g. +agent.joint_model.batches_per_draw=1) would be refused by the merge.
+    base = agent.model.copy()
+    OmegaConf.set_struct(base, False)
+    joint.model = OmegaConf.merge(base, agent.get("joint_model") or {}, model or {})
     options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
     return joint, options
