@@ -20,7 +20,9 @@ class PERDQN(PrioritizedOffPolicy, DQN):
     :class:`PrioritizedNStepReplayBuffer` for ``n_steps > 1`` (configure them with
     ``replay_buffer_kwargs``, e.g. ``{"alpha": 0.6, "beta0": 0.4}``); ``optimize_memory_usage``
     works as in SB3. Each gradient step weights the Huber loss by the
-    importance-sampling weights and writes the new absolute TD errors back as priorities. Beta is
+    importance-sampling weights, and the new absolute TD errors become the priorities, written
+    back after each draw of ``batches_per_draw`` batches (default 4; 1 writes them back after
+    every step, see :class:`~dcte_sb3.rl.prioritized.PrioritizedOffPolicy`). Beta is
     annealed over the ``learn()`` budget, as SB3 anneals exploration: it reaches ``final_beta`` at
     ``total_timesteps``, so a run that a callback stops early (this toolkit's early stopping)
     ends with beta below ``final_beta``. With another buffer class it is exactly :class:`DQN`.

@@ -32,14 +32,16 @@ class PrioritizedOffPolicy:
 
     :param batches_per_draw: How many gradient steps' batches are drawn at once from the same
         priorities (:meth:`PrioritizedSampling.sample_batches`), their new priorities written
-        back after the last of them. 1 writes them back after every step, as Schaul et al.; the
-        default 8 covers a call of ``train`` of this toolkit's presets (4 or 8 gradient steps
-        per 32 new transitions) and costs a PER gradient step about 0.15 of DQN's (the sum
-        tree's numpy calls run cold between torch's steps, so their number counts;
-        benchmarks/per_overhead.py), with no change in steps to solve there.
+        back after the last of them; a transition drawn in two of them keeps the later TD
+        error. 1 writes them back after every step, as Schaul et al. The sum tree's numpy calls
+        run cold between torch's gradient steps, so their number, not their size, is what PER
+        costs. The default 4 is one ``train`` call of the tuned preset's stage 1 (4 gradient
+        steps per 32 new transitions) and two of its stage 3 (8). Measured
+        (benchmarks/README.md): PER's throughput cost against DQN 6.9 % with 4 or more, 24.3 %
+        with 1; paper3's 20 DCTE runs 19 of 20 at the optimum with 1 and with 4, 16 with 8.
     """
 
-    def __init__(self, *args: Any, batches_per_draw: int = 8, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, batches_per_draw: int = 4, **kwargs: Any) -> None:
         if batches_per_draw < 1:
             raise ValueError(f"batches_per_draw must be at least 1, got {batches_per_draw}")
         self.batches_per_draw = batches_per_draw
