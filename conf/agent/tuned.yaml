@@ -13,7 +13,9 @@ model:
   # of the budget: with progress shaping the greedy policy already heads for the goal, and a
   # long random phase only wanders; 0.3 took 1.7 times as long on room-64-64-8 (benchmarks/)
   exploration_fraction: 0.1
-  target_update_interval: 200    # as the paper (SB3 counts env steps over all envs)
+  # paper 200 (SB3 counts env steps over all envs): 400 took 10 % fewer env steps to stage 1's
+  # paths on 12 robots x 4 seeds of room-64-64-8 and maze-32-32-2 (benchmarks/)
+  target_update_interval: 400
   buffer_size: 20000             # paper 2000: 8 envs fill 2000 in 250 vector steps
   batch_size: 32                 # as the paper
   learning_starts: 200
@@ -45,6 +47,7 @@ joint_env:                       # stage 3's joint env, over env above
 joint_model:                     # stage 3's model, over model above
   policy: MlpPolicy              # the window observation is a vector, not cell indices
   exploration_fraction: 0.3      # as measured for stage 3 (benchmarks/stage3_windows.py)
+  target_update_interval: 200    # as measured for stage 3
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
     net_arch: [128]
