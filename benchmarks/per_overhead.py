@@ -19,7 +19,8 @@ Each part runs three learners: PERDQN (default ``batches_per_draw``), PERDQN wit
    PERDQN's on the prioritized one (alpha 0, uniform priorities, and the preset's alpha, with
    the default ``batches_per_draw`` and with 1: priorities written back after every step), on
    the same filled buffer, network and batches; with the time of the buffer's ``sample`` and
-   ``update_priorities`` apart (hot: called in a loop of their own). Target (issue 16): PER costs at most 10 % per gradient step.
+   ``update_priorities`` apart (hot: called in a loop of their own). Target (issue 16): PER costs at
+   most 10 % per gradient step.
 """
 
 from __future__ import annotations

@@ -74,8 +74,7 @@ def main() -> None:
     scenario = load_scenario(args.scen, num_robots=max(args.robots))
     agents = {variant: variant_agent(variant) for variant in args.variants}
     print(
-        f"{args.scen}, tuned preset, seeds {args.seeds}, {args.repeats} repeats; "
-        "seconds are medians, steps all runs\n"
+        f"{args.scen}, tuned preset, seeds {args.seeds}, {args.repeats} repeats; seconds are medians, steps all runs\n"
     )
     print("| robot | shortest | " + " | ".join(f"`{v}` s, steps, cost" for v in args.variants) + " |")
     print("|---|---|" + "---|" * len(args.variants))

@@ -139,6 +139,8 @@ def test_the_joint_learner_puts_robots_in_step_one_behind_the_other():
     replan = replan_jointly(problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0))
     assert replan.segments is not None, replan.report.details["attempts"]
     assert replan.report.env_steps <= 15000
+    solved = replan.report.details["attempts"][-1]
+    assert 0 < solved["first_success_step"] <= solved["env_steps"]  # recorded for stage3_attempts.py
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert detect_conflicts(spliced) == []  # the whole route, not only the window

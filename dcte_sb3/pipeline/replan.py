@@ -300,6 +300,7 @@ def replan_jointly(
             )
             continue
         record["result"] = f"solved in {result.best.steps} local steps"
+        record["first_success_step"] = result.first_success_step
         segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(area, segments, report)
