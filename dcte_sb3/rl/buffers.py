@@ -152,8 +152,8 @@ class PrioritizedSampling:
         priorities and gathered in one pass, as if sampled one after the other with no
         :meth:`update_priorities` between them (:class:`~dcte_sb3.PERDQN` trains on them in turn).
 
-        One draw and one gather cost about what one :meth:`sample` does: the sum tree's numpy
-        calls between torch's gradient steps run cold, and this pays them once per draw
+        One draw and one gather make as many numpy calls as one :meth:`sample`: between torch's
+        gradient steps those calls run cold, so their number is what sampling costs
         (benchmarks/per_overhead.py)."""
         samples = self._sample_drawn(*self._draw(batch_size, n_batches), env)
         if n_batches == 1:
