@@ -183,9 +183,7 @@ class PrioritizedSampling:
         self.max_priority = max(self.max_priority, largest)
         # A transition drawn in several batches of one draw (sample_batches) has several TD
         # errors: the last, from the latest network, wins.
-        indices = np.asarray(indices, dtype=np.int64).ravel()
-        unique, last = np.unique(indices[::-1], return_index=True)
-        self.tree.write(unique, priorities[len(indices) - 1 - last] ** self.alpha)
+        self.tree.write_last(np.asarray(indices, dtype=np.int64).ravel(), priorities**self.alpha)
 
     def _observations_at(
         self, positions: np.ndarray, next_positions: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None

@@ -46,7 +46,11 @@ class SumTree:
         priorities = np.broadcast_to(np.asarray(priorities, dtype=np.float64), indices.shape)
         if not np.isfinite(priorities).all() or (priorities < 0).any():
             raise ValueError("priorities must be finite and non-negative")
-        # Keep the last occurrence of each index, so the write below is well defined.
+        self.write_last(indices, priorities)
+
+    def write_last(self, indices: np.ndarray, priorities: np.ndarray) -> None:
+        """:meth:`write` for int64 indices that may repeat with different priorities: the last
+        of each index wins (numpy's repeated-index assignment leaves the winner undefined)."""
         unique, position = np.unique(indices[::-1], return_index=True)
         self.write(unique, priorities[len(indices) - 1 - position])
 
