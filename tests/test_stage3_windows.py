@@ -57,6 +57,7 @@ def test_the_tuned_joint_learner_moves_the_parked_robot_aside_within_a_small_bud
     problem, plan = corridor()
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     assert replan.segments is not None, replan.report.details["attempts"]
+    assert replan.report.details["attempts"][0]["fewest_steps"] == 4  # the search's, before training
     assert replan.report.env_steps <= 2 * 15000
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
@@ -78,6 +79,16 @@ def test_exhaustive_search_finds_the_joint_plan_and_none_for_a_robot_parked_for_
     assert solution is not None and len(solution) == 4
     assert [decode_joint_action(action, 2)[0] for action in solution] == [UP, STOP, DOWN, STOP]
     assert shortest_solution(window_of(problem, plan, park_at_goal=True)) is None
+
+
+def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan():
+    problem, plan = corridor()
+    context = RunContext(agent=agent(park_at_goal=True), seed=0)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context)
+    attempts = replan.report.details["attempts"]
+    assert replan.segments is None and replan.report.env_steps == 0
+    assert len(attempts) == 3 and all(a["fewest_steps"] is None and "not trained" in a["result"] for a in attempts)
+    assert replan.report.details["planner"] == "joint_per_dqn"
 
 
 def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():

@@ -6,6 +6,10 @@ robot's cell where the window starts to its cell where it ends, with the confirm
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
 new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times.
+Before it trains on an area, an exhaustive search over the window's joint states
+(:func:`~dcte_sb3.envs.search.fewest_steps_to_success`) says whether any joint plan exists there:
+an area without one is skipped at once, where training on it would spend a whole attempt to
+learn nothing. The search only decides that; the plan is always the learner's.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -22,6 +26,7 @@ from typing import Any, Literal
 import numpy as np
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
+from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
@@ -219,6 +224,7 @@ def replan_jointly(
     safety_margin: int = 0,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = 4,
+    skip_areas_without_plan: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -238,6 +244,9 @@ def replan_jointly(
     :param max_conflict_steps: a window takes the group's conflicts up to this many steps after
         its first; the later ones are left to the next round (``None``: all; see
         :func:`collision_area`).
+    :param skip_areas_without_plan: search each area's joint states before training on it, and
+        count an area the search proves to hold no joint plan as a failed attempt without
+        training (``False``: train on every area, as the paper does).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -266,10 +275,14 @@ def replan_jointly(
             window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, partners
         )
         try:
-            # no joint plan costs less than the sum of the robots' own shortest paths
-            lowest_cost = int(make_env().shortest_distances.sum())
+            probe = make_env()
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
+            continue
+        # no joint plan costs less than the sum of the robots' own shortest paths
+        lowest_cost = int(probe.shortest_distances.sum())
+        if skip_areas_without_plan and not _may_hold_a_plan(probe, record):
+            record["result"] = "no joint plan in this area (exhaustive search): not trained"
             continue
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
@@ -305,6 +318,21 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+def _may_hold_a_plan(env: JointActionGridEnv, record: dict[str, Any]) -> bool:
+    """Whether ``env`` may have a joint plan, by exhaustive search; its outcome goes into
+    ``record`` (``fewest_steps``: the shortest joint plan's steps, or ``search``)."""
+    started = time.perf_counter()
+    try:
+        fewest = fewest_steps_to_success(env)
+    except SearchLimitReached as limit:
+        record["search"] = f"undecided: {limit}"
+        return True
+    finally:
+        record["search_s"] = round(time.perf_counter() - started, 4)
+    record["fewest_steps"] = fewest
+    return fewest is not None
 
 
 def replan_prioritized(

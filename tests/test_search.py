@@ -1,0 +1,78 @@
+"""The layered joint-state search against the search that steps the env itself."""
+
+import numpy as np
+import pytest
+
+from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
+from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success, shortest_solution
+
+
+def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | None:
+    """A small random window: obstacles, often reservations, random options. The reference
+    search steps the env once per state and joint action, so three robots get tiny windows."""
+    rows, cols = (int(n) for n in rng.integers(2, 5 if n_robots < 3 else 4, size=2))
+    grid = rng.random((rows, cols)) < 0.2
+    free = np.argwhere(~grid)
+    if len(free) < 2 * n_robots:
+        return None
+    pick = rng.choice(len(free), 2 * n_robots, replace=False)
+    reservations = None
+    if rng.random() < 0.6:
+        holder = np.full((int(rng.integers(1, 6)), rows, cols), -1)
+        for robot in range(int(rng.integers(1, 3))):
+            for t in range(len(holder)):
+                row, col = free[rng.integers(len(free))]
+                holder[t, row, col] = robot
+        reservations = SpaceTimeReservations(holder)
+    try:
+        return JointActionGridEnv(
+            grid,
+            [tuple(free[i]) for i in pick[:n_robots]],
+            [tuple(free[i]) for i in pick[n_robots:]],
+            reservations=reservations,
+            park_at_goal=bool(rng.random() < 0.5),
+            start_time=int(rng.integers(0, 3)),
+            max_episode_steps=int(rng.integers(1, 10 if n_robots < 3 else 5)),
+        )
+    except ValueError:  # a goal walled off from its start
+        return None
+
+
+def test_the_layered_search_agrees_with_stepping_the_env_on_random_windows():
+    rng = np.random.default_rng(0)
+    cases = [random_env(rng, n_robots) for n_robots in [1] * 40 + [2] * 60 + [3] * 20]
+    envs = [env for env in cases if env is not None]
+    outcomes = []
+    for env in envs:
+        solution = shortest_solution(env)
+        expected = None if solution is None else len(solution)
+        assert fewest_steps_to_success(env) == expected
+        outcomes.append(expected)
+    # the cases hold plans of several lengths and windows with none
+    assert outcomes.count(None) >= 10 and len({n for n in outcomes if n is not None}) >= 4
+
+
+def test_a_swap_in_a_dead_end_has_no_plan_however_long_the_episode():
+    # Two robots in a one-cell corridor must trade places: impossible at any horizon. The search
+    # stops when the reachable set stops growing, not after the episode's million steps.
+    env = JointActionGridEnv(np.zeros((1, 3), dtype=bool), [(0, 0), (0, 2)], [(0, 2), (0, 0)], max_episode_steps=10**6)
+    assert fewest_steps_to_success(env) is None
+
+
+def test_a_robot_that_must_wait_for_a_reservation_to_pass():
+    # Robot at (0, 0) to (0, 2); a confirmed robot holds (0, 1) at steps 1 to 3, then leaves.
+    grid = np.zeros((1, 3), dtype=bool)
+    holder = np.full((5, 1, 3), -1)
+    holder[1:4, 0, 1] = 0
+    reservations = SpaceTimeReservations(holder)
+    assert fewest_steps_to_success(SingleRobotGridEnv(grid, (0, 0), (0, 2))) == 2
+    assert fewest_steps_to_success(JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=reservations)) == 5
+    # the single-robot env has no stop action, and each of its moves at t = 0 collides
+    assert fewest_steps_to_success(SingleRobotGridEnv(grid, (0, 0), (0, 2), reservations=reservations)) is None
+
+
+def test_a_search_past_its_state_limit_decides_nothing():
+    env = JointActionGridEnv(np.zeros((6, 6), dtype=bool), [(0, 0), (5, 5)], [(5, 5), (0, 0)])
+    assert fewest_steps_to_success(env) == 10
+    with pytest.raises(SearchLimitReached, match="more than 20 joint states"):
+        fewest_steps_to_success(env, max_states=20)
