@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
-from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success, shortest_solution
+from dcte_sb3.envs.search import (
+    SearchLimitReached,
+    fewest_steps_to_success,
+    lowest_sum_of_costs,
+    shortest_solution,
+)
 
 
 def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | None:
@@ -50,6 +55,54 @@ def test_the_layered_search_agrees_with_stepping_the_env_on_random_windows():
         outcomes.append(expected)
     # the cases hold plans of several lengths and windows with none
     assert outcomes.count(None) >= 10 and len({n for n in outcomes if n is not None}) >= 4
+
+
+def lowest_cost_by_stepping(env) -> int | None:
+    """Every collision-free episode of ``env``, by stepping it: the lowest sum of each robot's
+    arrival on its goal for good (how a greedy rollout's cost is counted) at success."""
+    env.reset(seed=0)
+    on_goal = (env.positions == env.goals).all(axis=1)
+    if on_goal.all():
+        return 0
+    start = (env.positions.tobytes(), env.at_goal.tobytes(), 0, tuple(0 if g else None for g in on_goal))
+    seen, frontier, best = {start}, [start], None
+    while frontier:
+        positions, at_goal, steps, arrivals = frontier.pop()
+        if steps >= env.max_episode_steps:
+            continue
+        for action in range(int(env.action_space.n)):
+            env._restore(np.frombuffer(positions, dtype=np.int64), np.frombuffer(at_goal, dtype=bool), steps)
+            _, _, _, _, info = env.step(action)
+            if np.any(info["collided"]):
+                continue
+            on_goal = (env.positions == env.goals).all(axis=1)
+            reached = tuple(
+                (arrival if arrival is not None else steps + 1) if now else None
+                for arrival, now in zip(arrivals, on_goal)
+            )
+            if info["is_success"]:
+                best = sum(reached) if best is None else min(best, sum(reached))
+                continue
+            state = (env.positions.tobytes(), env.at_goal.tobytes(), steps + 1, reached)
+            if state not in seen:
+                seen.add(state)
+                frontier.append(state)
+    return best
+
+
+def test_the_lowest_sum_of_costs_agrees_with_every_episode_stepped_on_random_windows():
+    rng = np.random.default_rng(1)
+    # the reference tells episodes apart by their robots' arrival steps too: pairs, short episodes
+    cases = [random_env(rng, n_robots) for n_robots in [1] * 20 + [2] * 80]
+    envs = [env for env in cases if env is not None and env.max_episode_steps <= 4]
+    below_makespan_bound = 0
+    for env in envs:
+        expected = lowest_cost_by_stepping(env)
+        assert lowest_sum_of_costs(env) == expected
+        if expected is not None:
+            below_makespan_bound += expected < env.n_robots * fewest_steps_to_success(env)
+    # some windows' cheapest plan lets one robot finish early: not just the makespan times robots
+    assert below_makespan_bound >= 3
 
 
 def test_a_swap_in_a_dead_end_has_no_plan_however_long_the_episode():

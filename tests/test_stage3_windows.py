@@ -57,7 +57,9 @@ def test_the_tuned_joint_learner_moves_the_parked_robot_aside_within_a_small_bud
     problem, plan = corridor()
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     assert replan.segments is not None, replan.report.details["attempts"]
-    assert replan.report.details["attempts"][0]["fewest_steps"] == 4  # the search's, before training
+    attempt = replan.report.details["attempts"][0]
+    # the search's, before training: robot 2's 4 steps, robot 1 back on its goal at step 3
+    assert (attempt["fewest_steps"], attempt["lowest_cost"]) == (4, 7) and attempt["cost"] >= 7
     assert replan.report.env_steps <= 2 * 15000
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
@@ -88,6 +90,7 @@ def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan():
     attempts = replan.report.details["attempts"]
     assert replan.segments is None and replan.report.env_steps == 0
     assert len(attempts) == 3 and all(a["fewest_steps"] is None and "not trained" in a["result"] for a in attempts)
+    assert all(a["lowest_cost"] is None for a in attempts)
     assert replan.report.details["planner"] == "joint_per_dqn"
 
 

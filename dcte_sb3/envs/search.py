@@ -4,12 +4,15 @@
   against on small windows (benchmarks/stage3_windows.py, tests);
 * :func:`fewest_steps_to_success` is the same breadth-first search over whole layers of joint
   states in numpy, fast enough for stage 3 to ask, before it trains on a window, whether the
-  window holds any joint plan at all (tested against :func:`shortest_solution`).
+  window holds any joint plan at all (tested against :func:`shortest_solution`);
+* :func:`lowest_sum_of_costs` is the lowest sum of costs any such plan can have, by which stage 3
+  knows when a learned plan cannot improve any more.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -75,70 +78,175 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
     :param max_states: most joint states a step's set may hold.
     :raises SearchLimitReached: when a set would hold more.
     """
-    rows, cols = env.grid.shape
-    width = cols + 2
-    # Flat indices into the grid padded by one cell of wall, so that a move off the map is a
-    # wall lookup like any other.
-    walls = env._walls.ravel()
-    goals = (env.goals[:, 0] + 1) * width + env.goals[:, 1] + 1
-    moves = np.array([env.robot_moves(action) for action in range(int(env.action_space.n))])
-    offsets = MOVES[moves, 0] * width + MOVES[moves, 1]
-    layers = None
-    if env.reservations is not None:
-        layers = np.pad(env.reservations.holder, ((0, 0), (1, 1), (1, 1)), constant_values=FREE)
-        layers = layers.reshape(len(layers), -1)
-    # the first step (the env's clock, like the reservations) from which no layer changes
-    static_from = 0 if layers is None else len(layers) - 1
-    states = ((env.starts[:, 0] + 1) * width + env.starts[:, 1] + 1)[None, :]
-    if (states == goals).all():
+    rules = _JointRules.of(env)
+    states = rules.starts[None, :]
+    if (states == rules.goals).all():
         return 0
     for elapsed in range(env.max_episode_steps):
         t = env.start_time + elapsed
-        chunk = max(1, _CHUNK_TRANSITIONS // len(offsets))
-        reached = [
-            _successors(states[i : i + chunk], offsets, walls, goals, env.park_at_goal, layers, t)
-            for i in range(0, len(states), chunk)
-        ]
+        reached = []
+        for first in range(0, len(states), rules.chunk):
+            ok, new = rules.transitions(states[first : first + rules.chunk], t)
+            reached.append(new[ok])
         following = _unique_rows(np.concatenate(reached))
-        if (following == goals).all(axis=1).any():
+        if (following == rules.goals).all(axis=1).any():
             return elapsed + 1
         if len(following) > max_states:
             raise SearchLimitReached(f"more than {max_states} joint states {elapsed + 1} steps in")
         # From the second step on, every state arrived past its reserved cells, so stopping is
         # allowed from it once the layers no longer change.
-        if len(following) == 0 or (elapsed > 0 and t >= static_from and len(following) == len(states)):
+        if len(following) == 0 or (elapsed > 0 and t >= rules.static_from and len(following) == len(states)):
             return None
         states = following
     return None
 
 
-def _successors(
-    states: np.ndarray,
-    offsets: np.ndarray,
-    walls: np.ndarray,
-    goals: np.ndarray,
-    park_at_goal: bool,
-    layers: np.ndarray | None,
-    t: int,
-) -> np.ndarray:
-    """The joint states that ``states`` (flat padded cells, one row per state) reach in the step
-    from ``t`` with no collision, one row per (state, joint action) that makes none."""
-    old = np.broadcast_to(states[:, None, :], (len(states), len(offsets), states.shape[1]))
-    # robots parked on their goals do not move, whatever their action says
-    moving = (states != goals) if park_at_goal else np.ones_like(states, dtype=bool)
-    new = old + offsets[None] * moving[:, None, :]
-    ok = ~walls[new].any(axis=2)
-    n_robots = states.shape[1]
-    for i in range(n_robots):
-        for j in range(i + 1, n_robots):
-            ok &= new[..., i] != new[..., j]
-            ok &= ~((new[..., i] == old[..., j]) & (new[..., j] == old[..., i]))
-    if layers is not None:
-        now, then = layers[min(t, len(layers) - 1)], layers[min(t + 1, len(layers) - 1)]
-        ok &= ~(then[new] != FREE).any(axis=2)
-        holder = now[new]
-        ok &= ~((new != old) & (holder != FREE) & (holder == then[old])).any(axis=2)
-    return new[ok]
+def lowest_sum_of_costs(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES) -> int | None:
+    """The lowest sum of costs of a collision-free plan to success in ``env``, as
+    :attr:`~dcte_sb3.rl.callbacks.GreedyRollout.cost` counts a rollout's (each robot's cost is the
+    step from which it stays on its goal; the episode ends when all robots are on their goals at
+    once), or ``None`` when no plan exists within ``max_episode_steps``.
+
+    Dynamic programming over the steps: a state is the robots' cells plus the set of robots
+    that stay on their goals from now on (a robot on its goal may join it, and then stops for
+    good); every other robot pays 1 per step. Per state only the cheapest way there is kept,
+    since what a state costs from then on does not depend on how it was reached, and states
+    that cannot beat the best plan found (cost so far plus each robot's distance to its goal)
+    are dropped. Slower than :func:`fewest_steps_to_success` (up to ``2 ** n_robots`` states per
+    cell tuple, and no early end without a plan): ask that one first whether a plan exists.
+
+    :param max_states: most states a step's set may hold.
+    :raises SearchLimitReached: when a set would hold more.
+    """
+    rules = _JointRules.of(env)
+    if (rules.starts == rules.goals).all():
+        return 0
+    zero = np.zeros(1, dtype=np.int64)
+    states, staying, cost = _may_stay(rules, rules.starts[None, :], zero, zero)
+    best: int | None = None
+    for elapsed in range(env.max_episode_steps):
+        t = env.start_time + elapsed
+        chunks = [slice(first, first + rules.chunk) for first in range(0, len(states), rules.chunk)]
+        parts = [_costed_successors(rules, states[c], staying[c], cost[c], t) for c in chunks]
+        states, staying, cost = (np.concatenate([part[n] for part in parts]) for n in range(3))
+        done = (states == rules.goals).all(axis=1)
+        if done.any():
+            lowest = int(cost[done].min())
+            best = lowest if best is None else min(best, lowest)
+        # the episode ends once every robot is on its goal: such states go no further
+        states, staying, cost = _may_stay(rules, states[~done], staying[~done], cost[~done])
+        states, staying, cost = _cheapest(states, staying, cost)
+        if best is not None:
+            hopeful = cost + rules.remaining(states, staying) < best
+            states, staying, cost = states[hopeful], staying[hopeful], cost[hopeful]
+        if len(states) == 0:
+            break
+        if len(states) > max_states:
+            raise SearchLimitReached(f"more than {max_states} states {elapsed + 1} steps in")
+    return best
+
+
+@dataclass(frozen=True)
+class _JointRules:
+    """An env's rules over flat indices into its grid padded by one cell of wall, so that a move
+    off the map is a wall lookup like any other."""
+
+    walls: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    offsets: np.ndarray  # (joint actions, robots): each robot's step in flat indices
+    park_at_goal: bool
+    layers: np.ndarray | None  # the reservations' holders, one flat row per step
+    distances: np.ndarray  # (robots, cells): each robot's distance to its goal
+    chunk: int  # states expanded at once
+
+    @classmethod
+    def of(cls, env: GridWorldEnv) -> _JointRules:
+        width = env.grid.shape[1] + 2
+        moves = np.array([env.robot_moves(action) for action in range(int(env.action_space.n))])
+        layers = None
+        if env.reservations is not None:
+            layers = np.pad(env.reservations.holder, ((0, 0), (1, 1), (1, 1)), constant_values=FREE)
+            layers = layers.reshape(len(layers), -1)
+        # cells a robot cannot reach its goal from (-1) count 0: still a lower bound
+        distances = np.pad(np.maximum(env._distances, 0), ((0, 0), (1, 1), (1, 1))).reshape(env.n_robots, -1)
+        return cls(
+            walls=env._walls.ravel(),
+            starts=(env.starts[:, 0] + 1) * width + env.starts[:, 1] + 1,
+            goals=(env.goals[:, 0] + 1) * width + env.goals[:, 1] + 1,
+            offsets=MOVES[moves, 0] * width + MOVES[moves, 1],
+            park_at_goal=env.park_at_goal,
+            layers=layers,
+            distances=distances,
+            chunk=max(1, _CHUNK_TRANSITIONS // len(moves)),
+        )
+
+    @property
+    def static_from(self) -> int:
+        """The first step (the env's clock, like the reservations) from which no layer changes."""
+        return 0 if self.layers is None else len(self.layers) - 1
+
+    def transitions(self, states: np.ndarray, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """``new[s, a]``: the cells that joint action a takes state s to in the step from ``t``;
+        ``ok[s, a]``: whether it gets there with no collision."""
+        old = np.broadcast_to(states[:, None, :], (len(states), len(self.offsets), states.shape[1]))
+        # robots parked on their goals do not move, whatever their action says
+        moving = (states != self.goals) if self.park_at_goal else np.ones_like(states, dtype=bool)
+        new = old + self.offsets[None] * moving[:, None, :]
+        ok = ~self.walls[new].any(axis=2)
+        n_robots = states.shape[1]
+        for i in range(n_robots):
+            for j in range(i + 1, n_robots):
+                ok &= new[..., i] != new[..., j]
+                ok &= ~((new[..., i] == old[..., j]) & (new[..., j] == old[..., i]))
+        if self.layers is not None:
+            now = self.layers[min(t, len(self.layers) - 1)]
+            then = self.layers[min(t + 1, len(self.layers) - 1)]
+            ok &= ~(then[new] != FREE).any(axis=2)
+            holder = now[new]
+            ok &= ~((new != old) & (holder != FREE) & (holder == then[old])).any(axis=2)
+        return ok, new
+
+    def remaining(self, states: np.ndarray, staying: np.ndarray) -> np.ndarray:
+        """A lower bound on what each state's robots still pay: the distances to their goals."""
+        robots = np.arange(states.shape[1])
+        moving = (staying[:, None] >> robots) & 1 == 0
+        return (self.distances[robots, states] * moving).sum(axis=1)
+
+
+def _costed_successors(
+    rules: _JointRules, states: np.ndarray, staying: np.ndarray, cost: np.ndarray, t: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The states of :func:`lowest_sum_of_costs` one step on: every robot not staying pays 1."""
+    ok, new = rules.transitions(states, t)
+    stays = (staying[:, None] >> np.arange(states.shape[1])) & 1 == 1
+    # a robot that stays on its goal from now on stops, whatever else it could do
+    ok &= ~(stays[:, None, :] & (rules.offsets != 0)[None]).any(axis=2)
+    parent = np.nonzero(ok)[0]
+    return new[ok], staying[parent], cost[parent] + (~stays[parent]).sum(axis=1)
+
+
+def _may_stay(
+    rules: _JointRules, states: np.ndarray, staying: np.ndarray, cost: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each state, and a copy of it for every way its robots on their goals may choose to stay."""
+    for robot in range(states.shape[1]):
+        bit = 1 << robot
+        may = (states[:, robot] == rules.goals[robot]) & (staying & bit == 0)
+        states = np.concatenate([states, states[may]])
+        staying = np.concatenate([staying, staying[may] | bit])
+        cost = np.concatenate([cost, cost[may]])
+    return states, staying, cost
+
+
+def _cheapest(states: np.ndarray, staying: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One row per distinct (cells, staying robots), with the lowest cost it was reached at."""
+    if len(states) == 0:
+        return states, staying, cost
+    keys, inverse = np.unique(np.column_stack([states, staying]), axis=0, return_inverse=True)
+    lowest = np.full(len(keys), np.iinfo(np.int64).max)
+    np.minimum.at(lowest, inverse.ravel(), cost)
+    return keys[:, :-1], keys[:, -1], lowest
 
 
 def _unique_rows(rows: np.ndarray) -> np.ndarray:

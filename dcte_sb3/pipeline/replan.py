@@ -7,9 +7,11 @@ other robots as obstacles: as space-time reservations, as the paper's static obs
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
 new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times.
 Before it trains on an area, an exhaustive search over the window's joint states
-(:func:`~dcte_sb3.envs.search.fewest_steps_to_success`) says whether any joint plan exists there:
-an area without one is skipped at once, where training on it would spend a whole attempt to
-learn nothing. The search only decides that; the plan is always the learner's.
+(:mod:`dcte_sb3.envs.search`) says whether any joint plan exists there, and what the cheapest
+one costs: an area without one is skipped at once, where training on it would spend a whole
+attempt to learn nothing, and a training stops as soon as its greedy plan costs no more than
+the cheapest, since it cannot improve. The search only decides that; the plan is always the
+learner's.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -26,7 +28,7 @@ from typing import Any, Literal
 import numpy as np
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
-from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success
+from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success, lowest_sum_of_costs
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
@@ -224,7 +226,7 @@ def replan_jointly(
     safety_margin: int = 0,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = 4,
-    skip_areas_without_plan: bool = True,
+    search_areas: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -244,9 +246,10 @@ def replan_jointly(
     :param max_conflict_steps: a window takes the group's conflicts up to this many steps after
         its first; the later ones are left to the next round (``None``: all; see
         :func:`collision_area`).
-    :param skip_areas_without_plan: search each area's joint states before training on it, and
-        count an area the search proves to hold no joint plan as a failed attempt without
-        training (``False``: train on every area, as the paper does).
+    :param search_areas: search each area's joint states before training on it: an area the
+        search proves to hold no joint plan is a failed attempt without training, and a training
+        stops once its greedy plan is as cheap as the area's cheapest (``False``: train on every
+        area, and stop at the sum of the robots' shortest paths at best, as before).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -280,10 +283,12 @@ def replan_jointly(
             record["result"] = f"no joint env: {error}"
             continue
         # no joint plan costs less than the sum of the robots' own shortest paths
-        lowest_cost = int(probe.shortest_distances.sum())
-        if skip_areas_without_plan and not _may_hold_a_plan(probe, record):
-            record["result"] = "no joint plan in this area (exhaustive search): not trained"
-            continue
+        lowest_cost: int | None = int(probe.shortest_distances.sum())
+        if search_areas:
+            lowest_cost = _search_area(probe, record, lowest_cost)
+            if lowest_cost is None:
+                record["result"] = "no joint plan in this area (exhaustive search): not trained"
+                continue
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
         result = train_on_grid(
@@ -313,6 +318,7 @@ def replan_jointly(
             )
             continue
         record["result"] = f"solved in {result.best.steps} local steps"
+        record["cost"] = result.best.cost
         record["first_success_step"] = result.first_success_step
         segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
@@ -320,19 +326,20 @@ def replan_jointly(
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
 
 
-def _may_hold_a_plan(env: JointActionGridEnv, record: dict[str, Any]) -> bool:
-    """Whether ``env`` may have a joint plan, by exhaustive search; its outcome goes into
-    ``record`` (``fewest_steps``: the shortest joint plan's steps, or ``search``)."""
+def _search_area(env: JointActionGridEnv, record: dict[str, Any], lower_bound: int) -> int | None:
+    """The lowest sum of costs of a joint plan in ``env``, by exhaustive search, or ``None`` when
+    it has none; ``lower_bound`` when the search is too large to decide. What it found goes into
+    ``record``: ``fewest_steps`` and ``lowest_cost`` (``null`` for no plan), or ``search``."""
     started = time.perf_counter()
     try:
-        fewest = fewest_steps_to_success(env)
+        record["fewest_steps"] = fewest_steps_to_success(env)
+        record["lowest_cost"] = None if record["fewest_steps"] is None else lowest_sum_of_costs(env)
     except SearchLimitReached as limit:
         record["search"] = f"undecided: {limit}"
-        return True
+        return lower_bound
     finally:
         record["search_s"] = round(time.perf_counter() - started, 4)
-    record["fewest_steps"] = fewest
-    return fewest is not None
+    return record["lowest_cost"]
 
 
 def replan_prioritized(

@@ -22,7 +22,8 @@ give_up_steps: null
 max_conflict_steps: 4
 # Search each area's joint states (numpy, milliseconds for a pair) before training on it: an
 # area the search proves to hold no joint plan fails its attempt at once instead of after a
-# whole training (13.6 s on a 3 x 5 window in a maze-32-32-2 ladder run). It never plans.
-skip_areas_without_plan: true
+# whole training (13.6 s on a 3 x 5 window in a maze-32-32-2 ladder run), and a training stops
+# once its greedy plan is as cheap as the area's cheapest. It never plans.
+search_areas: true
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
