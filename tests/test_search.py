@@ -1,4 +1,4 @@
-"""The layered joint-state search against the search that steps the env itself."""
+"""The numpy joint-state searches and plan checks against stepping the env itself."""
 
 import numpy as np
 import pytest
@@ -6,10 +6,13 @@ import pytest
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
 from dcte_sb3.envs.search import (
     SearchLimitReached,
+    colliding_steps,
     fewest_steps_to_success,
+    is_valid_joint_plan,
     lowest_sum_of_costs,
     shortest_solution,
 )
+from dcte_sb3.world.grid import MOVES
 
 
 def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | None:
@@ -25,9 +28,13 @@ def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | 
     if rng.random() < 0.6:
         holder = np.full((int(rng.integers(1, 6)), rows, cols), -1)
         for robot in range(int(rng.integers(1, 3))):
+            # a confirmed robot's walk: it may trade cells with a robot of the env
+            row, col = free[rng.integers(len(free))]
             for t in range(len(holder)):
-                row, col = free[rng.integers(len(free))]
                 holder[t, row, col] = robot
+                step = MOVES[rng.integers(len(MOVES))]
+                if 0 <= row + step[0] < rows and 0 <= col + step[1] < cols and not grid[row + step[0], col + step[1]]:
+                    row, col = row + step[0], col + step[1]
         reservations = SpaceTimeReservations(holder)
     try:
         return JointActionGridEnv(
@@ -103,6 +110,68 @@ def test_the_lowest_sum_of_costs_agrees_with_every_episode_stepped_on_random_win
             below_makespan_bound += expected < env.n_robots * fewest_steps_to_success(env)
     # some windows' cheapest plan lets one robot finish early: not just the makespan times robots
     assert below_makespan_bound >= 3
+
+
+def played(env, actions) -> tuple[list, bool]:
+    """The positions of an episode of ``actions`` (cut at its end) and whether it succeeded
+    without a collision."""
+    env.reset(seed=0)
+    positions, clean = [env.positions], True
+    for action in actions:
+        _, _, terminated, truncated, info = env.step(action)
+        positions.append(env.positions)
+        clean &= not info["collided"].any()
+        if terminated or truncated:
+            return positions, clean and info["is_success"]
+    return positions, False
+
+
+def test_the_plan_check_accepts_exactly_the_episodes_that_succeed_without_collision():
+    rng = np.random.default_rng(2)
+    verdicts = []
+    for env in (random_env(rng, n_robots) for n_robots in [1] * 30 + [2] * 60):
+        if env is None:
+            continue
+        solution = shortest_solution(env)
+        tries = [rng.integers(0, env.action_space.n, size=env.max_episode_steps) for _ in range(3)]
+        for actions in tries + ([solution] if solution else []):
+            positions, succeeded = played(env, actions)
+            assert is_valid_joint_plan(env, positions) == succeeded
+            verdicts.append(succeeded)
+            if succeeded:
+                jumped = [cells.copy() for cells in positions]
+                jumped[1][0] = jumped[0][0] + (0, 2)  # two cells in one step
+                assert not is_valid_joint_plan(env, jumped)
+                assert not is_valid_joint_plan(env, positions[:-1])  # stops short of the goals
+    assert verdicts.count(True) >= 15 and verdicts.count(False) >= 15
+
+
+def test_the_step_check_flags_exactly_the_steps_the_env_reports_as_collisions():
+    """Random walks that avoid walls, so robots meet each other and the reservations; each step
+    is replayed in the env from the walk's own state, as if nothing had collided before it."""
+    rng = np.random.default_rng(3)
+    flagged = []
+    for env in (random_env(rng, n_robots) for n_robots in [1] * 20 + [2] * 50 + [3] * 20):
+        if env is None:
+            continue
+        env.reset(seed=0)
+        moves = MOVES[[tuple(env.robot_moves(a)) for a in range(env.action_space.n)]]
+        walk = [env.starts.copy()]
+        expected = []
+        for t in range(env.max_episode_steps):
+            cells = walk[-1]
+            inside = [a for a in range(env.action_space.n) if not env._walls[tuple((cells + moves[a] + 1).T)].any()]
+            action = int(rng.choice(inside)) if inside and rng.random() < 0.9 else int(rng.integers(env.action_space.n))
+            env._restore(cells, (cells == env.goals).all(axis=1), t)
+            _, _, _, _, info = env.step(action)
+            planned = cells + moves[action]  # a robot parked on its goal would not move
+            expected.append(bool(info["collided"].any() or (env.positions != planned).any()))
+            walk.append(planned)
+            if env._walls[tuple((planned + 1).T)].any():
+                break  # off the grid or on a wall: the walk ends there
+        assert colliding_steps(env, walk).tolist() == expected
+        flagged += expected
+    assert sum(flagged) >= 30 and len(flagged) - sum(flagged) >= 30
 
 
 def test_a_swap_in_a_dead_end_has_no_plan_however_long_the_episode():

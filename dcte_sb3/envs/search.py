@@ -6,12 +6,14 @@
   states in numpy, fast enough for stage 3 to ask, before it trains on a window, whether the
   window holds any joint plan at all (tested against :func:`shortest_solution`);
 * :func:`lowest_sum_of_costs` is the lowest sum of costs any such plan can have, by which stage 3
-  knows when a learned plan cannot improve any more.
+  knows when a learned plan cannot improve any more;
+* :func:`is_valid_joint_plan` and :func:`colliding_steps` check a given plan by the same rules.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,6 +146,50 @@ def lowest_sum_of_costs(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES)
         if len(states) > max_states:
             raise SearchLimitReached(f"more than {max_states} states {elapsed + 1} steps in")
     return best
+
+
+def is_valid_joint_plan(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> bool:
+    """Whether ``positions[t][i]`` (robot i's ``(row, col)`` at step t, from ``env``'s reset
+    state) is an episode ``env`` could play: within its step limit, a stop or one move per robot
+    and step, no collision (:func:`colliding_steps`), and success at the last step and not before."""
+    cells = np.asarray(positions, dtype=np.int64)
+    if cells.ndim != 3 or not 2 <= len(cells) <= env.max_episode_steps + 1 or cells.shape[1:] != (env.n_robots, 2):
+        return False
+    if not (cells[0] == env.starts).all() or ((cells < 0) | (cells >= env.grid.shape)).any():
+        return False
+    done = (cells == env.goals).all(axis=(1, 2))
+    return bool(done[-1] and not done[:-1].any() and not colliding_steps(env, cells).any())
+
+
+def colliding_steps(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> np.ndarray:
+    """For each step of ``positions`` (cells in the grid, one row per step, from the env's
+    ``start_time``): whether the env would not take its robots there without a collision: a
+    move that is no action of the env, a wall or static reserved cell, two robots sharing or
+    swapping cells, a reserved cell or a swap with its holder, or a robot parked on its goal
+    that moves. All steps at once, with the rules :func:`fewest_steps_to_success` expands by."""
+    cells = np.asarray(positions, dtype=np.int64)
+    rules = _JointRules.of(env)
+    flat = (cells[..., 0] + 1) * (env.grid.shape[1] + 2) + cells[..., 1] + 1
+    old, new = flat[:-1], flat[1:]
+    step = np.abs(cells[1:] - cells[:-1]).sum(axis=2)
+    bad = (step > 1) | rules.walls[new]
+    if not (rules.offsets == 0).any(axis=0).all():
+        bad |= step == 0  # an env without a stop action
+    if rules.park_at_goal:
+        bad |= (old == rules.goals) & (new != old)
+    colliding = bad.any(axis=1)
+    for i in range(env.n_robots):
+        for j in range(i + 1, env.n_robots):
+            colliding |= (new[:, i] == new[:, j]) | ((new[:, i] == old[:, j]) & (new[:, j] == old[:, i]))
+    if rules.layers is not None:
+        t = env.start_time + np.arange(len(old))
+        now = rules.layers[np.minimum(t, len(rules.layers) - 1)]
+        then = rules.layers[np.minimum(t + 1, len(rules.layers) - 1)]
+        rows = np.arange(len(old))[:, None]
+        holder = now[rows, new]
+        colliding |= (then[rows, new] != FREE).any(axis=1)
+        colliding |= ((new != old) & (holder != FREE) & (holder == then[rows, old])).any(axis=1)
+    return colliding
 
 
 @dataclass(frozen=True)
