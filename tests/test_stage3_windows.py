@@ -1,21 +1,27 @@
 """Stage 3 on a fixed dense window: a pair that must pass each other in a corridor, with another
 robot's reservations in the window (benchmarks/stage3_windows.py runs it over seeds and variants)."""
 
+import functools
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from stable_baselines3.common.logger import configure
 
+from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
+from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
-from dcte_sb3.envs.search import shortest_solution
+from dcte_sb3.envs.search import is_valid_joint_plan, lowest_sum_of_costs, shortest_solution
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env
+from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env, without_needless_waits
 from dcte_sb3.pipeline.splice import splice_paths
+from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
+from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.world.grid import STOP
 
 # A one-cell corridor with a siding above (1, 3). Robot 1 sits on its goal (1, 3), right under
@@ -159,3 +165,54 @@ def test_the_joint_learner_puts_robots_in_step_one_behind_the_other():
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert detect_conflicts(spliced) == []  # the whole route, not only the window
     assert [path[-1] for path in spliced.paths] == [(1, 13), (1, 12)]
+
+
+def open_pair():
+    """Two robots on the top and bottom rows of an open 3 x 3 grid, each two cells to its goal."""
+    env = JointActionGridEnv(np.zeros((3, 3), dtype=bool), [(0, 0), (2, 0)], [(0, 2), (2, 2)], park_at_goal=False)
+    # robot 1 waits two steps; robot 2 steps up and back (a loop) before it goes
+    robot1 = [(0, 0), (0, 0), (0, 0), (0, 1), (0, 2)]
+    robot2 = [(2, 0), (1, 0), (2, 0), (2, 1), (2, 2)]
+    return env, GreedyRollout(positions=[list(step) for step in zip(robot1, robot2)], success=True, collided=False)
+
+
+def test_waits_and_loops_a_plan_does_not_need_are_dropped():
+    env, rollout = open_pair()
+    assert is_valid_joint_plan(env, rollout.positions) and rollout.cost == 8
+    refined = without_needless_waits(env, rollout)
+    assert is_valid_joint_plan(env, refined.positions)
+    assert refined.cost == lowest_sum_of_costs(env) == 4
+    assert refined.path(0) == [(0, 0), (0, 1), (0, 2)] and refined.path(1) == [(2, 0), (2, 1), (2, 2)]
+
+
+def test_a_detour_the_plan_needs_is_kept():
+    """The corridor's shortest joint plan: robot 1's step up into the siding and back is a loop,
+    and dropping it would put it in robot 2's way."""
+    problem, plan = corridor()
+    env = window_of(problem, plan)
+    solution = shortest_solution(env)
+    env.reset(seed=0)
+    positions = [[tuple(map(int, cell)) for cell in env.positions]]
+    for action in solution:
+        env.step(action)
+        positions.append([tuple(map(int, cell)) for cell in env.positions])
+    rollout = GreedyRollout(positions=positions, success=True, collided=False)
+    refined = without_needless_waits(env, rollout)
+    assert refined.positions == rollout.positions and refined.cost == 7
+    row, col = env.goals[0]
+    assert (row - 1, col) in refined.path(0)  # the siding above its goal
+
+
+def test_a_training_stops_once_its_refined_plan_is_as_cheap_as_any(monkeypatch):
+    env, rollout = open_pair()
+    model = PERDQN("MlpPolicy", env, learning_starts=10**6)
+    model.set_logger(configure(None, []))
+    monkeypatch.setattr(callbacks, "greedy_rollout", lambda model, env: rollout)
+    stops = {}
+    for refine in (None, functools.partial(without_needless_waits, env)):
+        callback = callbacks.GreedyPathCallback(env, check_freq=1, patience=2, lowest_cost=4, refine=refine)
+        callback.init_callback(model)
+        callback.num_timesteps = 1
+        stops[refine is not None] = not callback._on_step()
+        assert callback.best.cost == (4 if refine else 8)
+    assert stops == {False: False, True: True}  # only the refined plan reaches the lowest cost

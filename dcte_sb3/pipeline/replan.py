@@ -11,7 +11,9 @@ Before it trains on an area, an exhaustive search over the window's joint states
 one costs: an area without one is skipped at once, where training on it would spend a whole
 attempt to learn nothing, and a training stops as soon as its greedy plan costs no more than
 the cheapest, since it cannot improve. The search only decides that; the plan is always the
-learner's.
+learner's. Each solved greedy plan is judged without the waits and loops it does not need
+(dropped wherever the plan stays valid in the area, as stage 4 does to the spliced plan), so a
+training ends on a plan that stage 4 would have made as cheap as any.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -28,12 +30,19 @@ from typing import Any, Literal
 import numpy as np
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
-from dcte_sb3.envs.search import SearchLimitReached, fewest_steps_to_success, lowest_sum_of_costs
+from dcte_sb3.envs.search import (
+    SearchLimitReached,
+    fewest_steps_to_success,
+    is_valid_joint_plan,
+    lowest_sum_of_costs,
+)
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.pipeline.splice import revisit_cuts
 from dcte_sb3.rl.agent import joint_agent, model_factory
+from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import train_on_grid
 
 STAGE = "joint_replanning"
@@ -227,6 +236,7 @@ def replan_jointly(
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
+    drop_needless_waits: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -250,6 +260,8 @@ def replan_jointly(
         search proves to hold no joint plan is a failed attempt without training, and a training
         stops once its greedy plan is as cheap as the area's cheapest (``False``: train on every
         area, and stop at the sum of the robots' shortest paths at best, as before).
+    :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
+        loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -307,6 +319,7 @@ def replan_jointly(
             deadline=context.deadline,
             lowest_cost=lowest_cost,
             give_up_after=None if give_up_steps is None else int(give_up_steps) * (len(area.robots) - 1),
+            refine=functools.partial(without_needless_waits, probe) if drop_needless_waits else None,
         )
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
@@ -324,6 +337,38 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+def without_needless_waits(env: JointActionGridEnv, rollout: GreedyRollout) -> GreedyRollout:
+    """``rollout`` (a solved one of ``env``) with waits and loops dropped, one robot's at a time,
+    longest first, wherever the joint plan stays valid in ``env`` (:func:`is_valid_joint_plan`:
+    the robots that arrive earlier then wait on their goals) and gets cheaper, until none can go."""
+    paths = [rollout.path(robot) for robot in range(env.n_robots)]
+    cost = rollout.cost
+    improved = True
+    while improved:
+        improved = False
+        for robot in range(env.n_robots):
+            for first, second in revisit_cuts(paths[robot]):
+                trial = paths[:robot] + [paths[robot][: first + 1] + paths[robot][second + 1 :]] + paths[robot + 1 :]
+                shorter = _joint_positions(trial, env)
+                if shorter is not None and shorter.cost < cost and is_valid_joint_plan(env, shorter.positions):
+                    paths, cost, improved = [shorter.path(k) for k in range(env.n_robots)], shorter.cost, True
+                    break
+    return GreedyRollout(positions=[list(step) for step in zip(*paths)], success=True, collided=False)
+
+
+def _joint_positions(paths: list[list[tuple[int, int]]], env: JointActionGridEnv) -> GreedyRollout | None:
+    """Per-robot paths as one episode: each robot waits on its last cell once its path ends, and
+    the episode ends at the first step with every robot on its goal (``None`` if there is none)."""
+    horizon = max(len(path) for path in paths)
+    padded = [path + [path[-1]] * (horizon - len(path)) for path in paths]
+    goals = [tuple(map(int, goal)) for goal in env.goals]
+    end = next((t for t in range(horizon) if all(path[t] == goal for path, goal in zip(padded, goals))), None)
+    if end is None:
+        return None
+    steps = [list(step) for step in zip(*(path[: end + 1] for path in padded))]
+    return GreedyRollout(positions=steps, success=True, collided=False)
 
 
 def _search_area(env: JointActionGridEnv, record: dict[str, Any], lower_bound: int) -> int | None:

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 from dcte_sb3.pipeline.conflicts import conflicts_by_partner
 from dcte_sb3.pipeline.plan import Path, Plan
+from dcte_sb3.world.grid import Cell
 
 
 def splice_paths(
@@ -76,15 +77,21 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
 def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     path = plan.paths[robot]
     baseline = conflicts_by_partner(plan, robot)
-    last_seen: dict = {}
-    candidates: list[tuple[int, int]] = []
-    for t, cell in enumerate(path):
-        if cell in last_seen:
-            candidates.append((last_seen[cell], t))
-        last_seen[cell] = t
-    # Longest cuts first: a loop removes more than the waits inside it.
-    for first, second in sorted(candidates, key=lambda pair: pair[0] - pair[1]):
+    for first, second in revisit_cuts(path):
         trial = _with_path(plan, robot, path[: first + 1] + path[second + 1 :])
         if not conflicts_by_partner(trial, robot) - baseline:
             return trial
     return None
+
+
+def revisit_cuts(path: Sequence[Cell]) -> list[tuple[int, int]]:
+    """``(first, second)`` for each return of ``path`` at step ``second`` to the cell it was on at
+    step ``first`` (a wait when ``second == first + 1``), longest first: a loop removes more than
+    the waits inside it. ``path[: first + 1] + path[second + 1 :]`` is the path without it."""
+    last_seen: dict[Cell, int] = {}
+    cuts: list[tuple[int, int]] = []
+    for t, cell in enumerate(path):
+        if cell in last_seen:
+            cuts.append((last_seen[cell], t))
+        last_seen[cell] = t
+    return sorted(cuts, key=lambda cut: cut[0] - cut[1])

@@ -105,7 +105,9 @@ class GreedyPathCallback(BaseCallback):
     steps are the slowest robot's, and a plan can keep them while another robot detours. With
     ``patience`` set, training stops once a rollout is solved and ``patience`` further checks
     have not improved on it, or at once when its sum of costs is as low as any solution's can
-    be (``lowest_cost``). ``first_success_step`` and ``best`` record what was found.
+    be (``lowest_cost``). ``first_success_step`` and ``best`` record what was found. With
+    ``refine``, a solved rollout is judged, and kept, as ``refine`` makes it (stage 3 drops the
+    waits its plan does not need).
 
     :param eval_env: an unwrapped grid env with the task's start, goal and reservations.
     :param check_freq: env steps (summed over the vec env's envs) between checks.
@@ -116,6 +118,7 @@ class GreedyPathCallback(BaseCallback):
         at once when a rollout reaches it, since it cannot improve.
     :param give_up_after: env steps after which a training that has not solved a single
         rollout stops (``gave_up`` is then set); ``None`` never gives up.
+    :param refine: maps a solved rollout to a solved rollout as good or better.
     """
 
     def __init__(
@@ -126,6 +129,7 @@ class GreedyPathCallback(BaseCallback):
         verbose: int = 0,
         lowest_cost: int | None = None,
         give_up_after: int | None = None,
+        refine: Callable[[GreedyRollout], GreedyRollout] | None = None,
     ):
         super().__init__(verbose)
         if check_freq < 1:
@@ -139,6 +143,7 @@ class GreedyPathCallback(BaseCallback):
         if give_up_after is not None and give_up_after < 1:
             raise ValueError(f"give_up_after must be at least 1 or None, got {give_up_after}")
         self.give_up_after = give_up_after
+        self.refine = refine
         self.gave_up = False
         self.best: GreedyRollout | None = None
         self.first_success_step: int | None = None
@@ -153,6 +158,9 @@ class GreedyPathCallback(BaseCallback):
         self.logger.record("eval/success", float(rollout.solved))
         self.logger.record("eval/greedy_path_length", rollout.steps)
         self.logger.record("eval/greedy_cost", rollout.cost)
+        if rollout.solved and self.refine is not None:
+            rollout = self.refine(rollout)
+            self.logger.record("eval/refined_cost", rollout.cost)
         if rollout.solved:
             if self.first_success_step is None:
                 self.first_success_step = self.num_timesteps
@@ -177,6 +185,8 @@ class GreedyPathCallback(BaseCallback):
 
     def _on_training_end(self) -> None:
         final = greedy_rollout(self.model, self.eval_env)
+        if final.solved and self.refine is not None:
+            final = self.refine(final)
         if final.solved and (self.best is None or not _better(self.best, final)):
             self.best = final
             if self.first_success_step is None:

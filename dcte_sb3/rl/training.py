@@ -44,6 +44,7 @@ def train_on_grid(
     deadline: Deadline | None = None,
     lowest_cost: int | None = None,
     give_up_after: int | None = None,
+    refine: Callable[[GreedyRollout], GreedyRollout] | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
@@ -53,7 +54,8 @@ def train_on_grid(
     stops at the next step and :class:`TimeLimitReached` is raised, naming ``tb_log_name``.
     ``lowest_cost`` (a lower bound on any solution's sum of costs) ends training early once a
     greedy plan reaches it (see :class:`GreedyPathCallback`); ``give_up_after`` ends it once that
-    many steps have passed without any solved rollout.
+    many steps have passed without any solved rollout; ``refine`` maps each solved rollout to the
+    one that is judged and kept.
     """
     start = time.perf_counter()
     if deadline is not None:
@@ -61,7 +63,12 @@ def train_on_grid(
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
     callback = GreedyPathCallback(
-        make_env(), check_freq=check_freq, patience=patience, lowest_cost=lowest_cost, give_up_after=give_up_after
+        make_env(),
+        check_freq=check_freq,
+        patience=patience,
+        lowest_cost=lowest_cost,
+        give_up_after=give_up_after,
+        refine=refine,
     )
     callbacks: list[BaseCallback] = [callback] if deadline is None else [callback, StopAtDeadline(deadline)]
     model.learn(total_timesteps, callback=CallbackList(callbacks), tb_log_name=tb_log_name, progress_bar=progress_bar)

@@ -25,5 +25,9 @@ max_conflict_steps: 4
 # whole training (13.6 s on a 3 x 5 window in a maze-32-32-2 ladder run), and a training stops
 # once its greedy plan is as cheap as the area's cheapest. It never plans.
 search_areas: true
+# Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
+# where the plan stays valid in the area, as stage 4 does after splicing): on paper3's window,
+# plans judged so reached the area's lowest cost thousands of steps earlier in 2 seeds of 4.
+drop_needless_waits: true
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
