@@ -14,10 +14,17 @@ from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
 from dcte_sb3.envs.search import is_valid_joint_plan, lowest_sum_of_costs, shortest_solution
+from dcte_sb3.pipeline import replan as replan_module
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env, without_needless_waits
+from dcte_sb3.pipeline.replan import (
+    check_joint_settings,
+    collision_area,
+    replan_jointly,
+    window_env,
+    without_needless_waits,
+)
 from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
@@ -216,3 +223,26 @@ def test_a_training_stops_once_its_refined_plan_is_as_cheap_as_any(monkeypatch):
         stops[refine is not None] = not callback._on_step()
         assert callback.best.cost == (4 if refine else 8)
     assert stops == {False: False, True: True}  # only the refined plan reaches the lowest cost
+
+
+@pytest.mark.parametrize("search_areas, patience", [(True, 4), (False, 2)])
+def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(monkeypatch, search_areas, patience):
+    problem, plan = corridor()
+    seen = {}
+
+    def no_training(make_env, make_model, **kwargs):
+        seen.update(kwargs)
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), search_areas=search_areas
+        )
+    assert seen["patience"] == patience  # the agent's is 2
+    assert seen["lowest_cost"] == (7 if search_areas else 4)  # the search's, or the shortest paths'
+
+
+def test_a_negative_patience_above_the_lowest_cost_is_refused():
+    with pytest.raises(ValueError, match="patience_above_lowest must be at least 0 or null, got -1"):
+        check_joint_settings(patience_above_lowest=-1)

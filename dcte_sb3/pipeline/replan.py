@@ -207,6 +207,7 @@ def check_joint_settings(
     seeds_per_area: int = 1,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
+    patience_above_lowest: int | None = None,
     **_other: Any,
 ) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
@@ -218,6 +219,8 @@ def check_joint_settings(
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
     if max_conflict_steps is not None and max_conflict_steps < 0:
         raise ValueError(f"max_conflict_steps must be at least 0 or null, got {max_conflict_steps}")
+    if patience_above_lowest is not None and patience_above_lowest < 0:
+        raise ValueError(f"patience_above_lowest must be at least 0 or null, got {patience_above_lowest}")
 
 
 def replan_jointly(
@@ -237,6 +240,7 @@ def replan_jointly(
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
     drop_needless_waits: bool = True,
+    patience_above_lowest: int | None = 4,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -262,6 +266,10 @@ def replan_jointly(
         area, and stop at the sum of the robots' shortest paths at best, as before).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
+    :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
+        a training on an area whose lowest cost the search found, if longer than the agent's:
+        such a training stops at once on a plan that cheap, so the longer patience only goes to
+        plans above it (``None``: the agent's patience).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -269,7 +277,10 @@ def replan_jointly(
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
     check_joint_settings(
-        seeds_per_area=seeds_per_area, give_up_steps=give_up_steps, max_conflict_steps=max_conflict_steps
+        seeds_per_area=seeds_per_area,
+        give_up_steps=give_up_steps,
+        max_conflict_steps=max_conflict_steps,
+        patience_above_lowest=patience_above_lowest,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -303,6 +314,9 @@ def replan_jointly(
                 continue
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
+        patience = early.patience
+        if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
+            patience = max(int(patience), int(patience_above_lowest))
         result = train_on_grid(
             make_env,
             model_factory(agent),
@@ -311,7 +325,7 @@ def replan_jointly(
             # its own seed per round, cluster and attempt: a retry is a new draw
             seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
             check_freq=int(early.check_freq),
-            patience=early.patience,
+            patience=patience,
             tensorboard_log=context.tensorboard_dir,
             tb_log_name=name,
             progress_bar=context.progress_bar,

@@ -29,5 +29,9 @@ search_areas: true
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3's window,
 # plans judged so reached the area's lowest cost thousands of steps earlier in 2 seeds of 4.
 drop_needless_waits: true
+# Early-stopping patience (checks without a better plan) of a training on an area whose lowest
+# cost the search found: it stops at once on a plan that cheap, so this only lets plans above
+# the lowest go on learning. paper3 seed 7 (2 above the optimum with the agent's 2) reached it.
+patience_above_lowest: 4
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
