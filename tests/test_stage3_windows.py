@@ -13,7 +13,7 @@ from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
-from dcte_sb3.envs.search import is_valid_joint_plan, lowest_sum_of_costs, shortest_solution
+from dcte_sb3.envs.search import SearchLimitReached, is_valid_joint_plan, lowest_sum_of_costs, shortest_solution
 from dcte_sb3.pipeline import replan as replan_module
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
@@ -246,3 +246,21 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
 def test_a_negative_patience_above_the_lowest_cost_is_refused():
     with pytest.raises(ValueError, match="patience_above_lowest must be at least 0 or null, got -1"):
         check_joint_settings(patience_above_lowest=-1)
+
+
+def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound(monkeypatch):
+    problem, plan = corridor()
+    seen = {}
+
+    def too_large(env):
+        raise SearchLimitReached("more than 200000 joint states 9 steps in")
+
+    def no_training(make_env, make_model, **kwargs):
+        seen.update(kwargs)
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "fewest_steps_to_success", too_large)
+    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    assert seen["lowest_cost"] == 4 and seen["patience"] == 2  # the shortest paths' bound, the agent's patience
