@@ -22,9 +22,9 @@ from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.reservations import FREE
 from dcte_sb3.world.grid import MOVES
 
-#: Joint states one layer of :func:`fewest_steps_to_success` may hold before it gives up.
+#: States one step of a search may hold before it gives up.
 DEFAULT_MAX_STATES = 200_000
-# Joint states expanded at once: bounds the search's memory to some tens of MB.
+# Transitions (states x joint actions) expanded at once: bounds a search's memory to some tens of MB.
 _CHUNK_TRANSITIONS = 1_000_000
 
 
