@@ -47,22 +47,31 @@ def detect_conflicts(plan: Plan) -> list[Conflict]:
 
 
 def conflicts_by_partner(plan: Plan, robot: int) -> Counter[int]:
-    """How many conflicts ``robot`` has with each other robot, as :func:`detect_conflicts` counts them.
+    """How many conflicts ``robot`` has with each other robot, as :func:`detect_conflicts` counts them."""
+    return conflict_counts(cell_ids(positions_over_time(plan)), robot)
 
-    Only the robot's own row is compared with the others (time x robots rather than time x robots
-    x robots), since stage 4 asks this once per candidate cut of every path.
+
+def cell_ids(positions: np.ndarray) -> np.ndarray:
+    """``positions[..., (row, col)]`` as one integer per cell, so that comparing cells is one
+    comparison instead of two and an ``all``."""
+    return positions[..., 0] * _ID_ROW + positions[..., 1]
+
+
+_ID_ROW = 1 << 20  # more columns than any grid has
+
+
+def conflict_counts(ids: np.ndarray, robot: int) -> Counter[int]:
+    """:func:`conflicts_by_partner` over a plan's :func:`cell_ids` of :func:`positions_over_time`.
+
+    Only the robot's own column is compared with the others (time x robots rather than time x
+    robots x robots), since stage 4 asks this once per candidate cut of every path, with the
+    others' columns unchanged between the cuts.
     """
-    positions = positions_over_time(plan)
-    mine = positions[:, robot]
-    vertex = (positions == mine[:, None, :]).all(axis=2)
-    now, later = positions[:-1], positions[1:]
-    moved = (now != later).any(axis=2)
-    swap = (
-        (now == later[:, robot][:, None, :]).all(axis=2)
-        & (later == now[:, robot][:, None, :]).all(axis=2)
-        & moved
-        & moved[:, robot][:, None]
-    )
+    mine = ids[:, robot]
+    vertex = ids == mine[:, None]
+    now, later = ids[:-1], ids[1:]
+    moved = now != later
+    swap = (now == later[:, robot][:, None]) & (later == now[:, robot][:, None]) & moved & moved[:, robot][:, None]
     counts = vertex.sum(axis=0) + swap.sum(axis=0)
     counts[robot] = 0
     return Counter({int(partner): int(counts[partner]) for partner in np.nonzero(counts)[0]})

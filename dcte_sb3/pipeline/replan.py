@@ -397,7 +397,7 @@ def _search_area(env: JointActionGridEnv, record: dict[str, Any], lower_bound: i
         record["search"] = f"undecided: {limit}"
         return lower_bound
     finally:
-        record["search_s"] = round(time.perf_counter() - started, 4)
+        record["search_time_s"] = round(time.perf_counter() - started, 4)
     return record["lowest_cost"]
 
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from dcte_sb3.pipeline.conflicts import conflicts_by_partner
+import numpy as np
+
+from dcte_sb3.pipeline.conflicts import cell_ids, conflict_counts, positions_over_time
 from dcte_sb3.pipeline.plan import Path, Plan
 from dcte_sb3.world.grid import Cell
 
@@ -76,11 +78,20 @@ def remove_needless_waits(plan: Plan, max_passes: int = 10) -> Plan:
 
 def _shorten_once(plan: Plan, robot: int) -> Plan | None:
     path = plan.paths[robot]
-    baseline = conflicts_by_partner(plan, robot)
+    ids = cell_ids(positions_over_time(plan))
+    baseline = conflict_counts(ids, robot)
+    others_end = max((len(other) - 1 for index, other in enumerate(plan.paths) if index != robot), default=0)
     for first, second in revisit_cuts(path):
-        trial = _with_path(plan, robot, path[: first + 1] + path[second + 1 :])
-        if not conflicts_by_partner(trial, robot) - baseline:
-            return trial
+        cut = path[: first + 1] + path[second + 1 :]
+        # The others' columns stay: the trial's cells are this plan's, up to the trial's horizon,
+        # with the robot's own column replaced.
+        horizon = max(len(cut) - 1, others_end)
+        trial = ids[: horizon + 1].copy()
+        own = cell_ids(np.asarray(cut, dtype=np.int64).reshape(-1, 2))
+        trial[: len(own), robot] = own
+        trial[len(own) :, robot] = own[-1]
+        if not conflict_counts(trial, robot) - baseline:
+            return _with_path(plan, robot, cut)
     return None
 
 
