@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from dcte_sb3.pipeline.conflicts import conflicts_by_partner, detect_conflicts
 from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
+from dcte_sb3.pipeline.splice import remove_needless_waits, revisit_cuts, splice_paths
 
 
 def row_path(row, cols):
@@ -94,3 +94,31 @@ def test_conflicts_by_partner_counts_what_detect_conflicts_lists(paths, data):
         c.robots[1] if c.robots[0] == robot else c.robots[0] for c in detect_conflicts(plan) if robot in c.robots
     )
     assert conflicts_by_partner(plan, robot) == expected
+
+
+def remove_needless_waits_by_whole_plans(plan: Plan, max_passes: int = 10) -> Plan:
+    """Stage 4's rule stated directly: a cut is kept when the whole trial plan gives the robot no
+    conflict beyond those it had (the implementation keeps the other robots' positions instead)."""
+    for _ in range(max_passes):
+        changed = False
+        for robot in range(plan.n_robots):
+            path = plan.paths[robot]
+            baseline = conflicts_by_partner(plan, robot)
+            for first, second in revisit_cuts(path):
+                paths = list(plan.paths)
+                paths[robot] = path[: first + 1] + path[second + 1 :]
+                trial = Plan(tuple(paths))
+                if not conflicts_by_partner(trial, robot) - baseline:
+                    plan, changed = trial, True
+                    break
+        if not changed:
+            break
+    return plan.trimmed()
+
+
+@given(
+    st.lists(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 2)), min_size=1, max_size=8), min_size=2, max_size=5)
+)
+def test_needless_waits_are_dropped_as_the_rule_on_whole_plans_says(paths):
+    plan = Plan(tuple(tuple(path) for path in paths))
+    assert remove_needless_waits(plan) == remove_needless_waits_by_whole_plans(plan)
