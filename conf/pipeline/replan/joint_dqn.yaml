@@ -26,8 +26,9 @@ max_conflict_steps: 4
 # once its greedy plan is as cheap as the area's cheapest. It never plans.
 search_areas: true
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
-# where the plan stays valid in the area, as stage 4 does after splicing): on paper3's window,
-# plans judged so reached the area's lowest cost thousands of steps earlier in 2 seeds of 4.
+# where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
+# seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
+# area's lowest cost against 18 (benchmarks/).
 drop_needless_waits: true
 # Early-stopping patience (checks without a better plan) of a training on an area whose lowest
 # cost the search found: it stops at once on a plan that cheap, so this only lets plans above
