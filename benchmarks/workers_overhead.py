@@ -1,11 +1,13 @@
 """The cost of ``workers=ray`` against ``workers=local`` (issue 13), paired in one run.
 
-    python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16]
+    python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16 room32]
 
 Each pair runs the same ``dcte-run`` twice, local first and then Ray (the order alternates
 between pairs), and reads the pipeline's wall time from ``result.json``. The Ray run's wall
-time includes starting a local Ray in the run; Ray's start-up is also measured on its own (``ray.init``
-and one trivial task's round trip) and printed apart, with the overhead it leaves. Peak memory
+time includes starting a local Ray in the run. Ray's start-up is also measured on its own and
+printed apart, with the overhead it leaves: ``ray.init``, then one task on each of the two
+CPUs that imports the stages and builds a torch optimizer, as each Ray worker's first task of a
+run does (forked local workers inherit those imports from the run). Peak memory
 is the largest sum of the resident memory of the run's whole process tree (the run, its
 workers, Ray's raylet and workers), sampled every 0.2 s. Target: at most 10 % overhead at 16
 robots. Both backends must give the same paths; the script says if not.
@@ -28,6 +30,7 @@ from pathlib import Path
 CASES = {
     "paper3": [],
     "room16": ["scenario=movingai", "scenario.path=movingai/room-32-32-4-even-1.scen", "scenario.num_robots=16"],
+    "room32": ["scenario=movingai", "scenario.path=movingai/room-32-32-4-even-1.scen", "scenario.num_robots=32"],
 }
 BACKENDS = {"local": ["workers=local", "n_jobs=2"], "ray": ["workers=ray", "workers.num_cpus=2"]}
 
@@ -77,15 +80,33 @@ def timed_run(overrides: list[str], run_dir: Path) -> tuple[dict, float]:
     return json.loads((run_dir / "result.json").read_text()), peak
 
 
-def ray_startup_s() -> float:
-    code = (
-        "import time, ray\n"
-        "t = time.perf_counter()\n"
-        "ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level='ERROR')\n"
-        "ray.get(ray.remote(lambda: 1).remote())\n"
-        "print(time.perf_counter() - t)\n"
-    )
-    return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+WARM_UP = """
+import time, ray
+started = time.perf_counter()
+ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+initialized = time.perf_counter()
+
+
+@ray.remote(num_cpus=1)
+def first_task():
+    import torch
+
+    import dcte_sb3.pipeline.individual
+    import dcte_sb3.pipeline.replan
+
+    torch.optim.Adam(torch.nn.Linear(2, 2).parameters())  # a first optimizer imports torch._dynamo
+
+
+ray.get([first_task.remote(), first_task.remote()])
+print(initialized - started, time.perf_counter() - initialized)
+"""
+
+
+def ray_startup_s() -> tuple[float, float]:
+    """``ray.init``'s seconds, and then the workers' first imports' seconds."""
+    output = subprocess.run([sys.executable, "-c", WARM_UP], capture_output=True, text=True, check=True).stdout
+    init_s, imports_s = map(float, output.split())
+    return init_s, imports_s
 
 
 def main() -> None:
@@ -95,8 +116,13 @@ def main() -> None:
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     startups = [ray_startup_s() for _ in range(3)]
-    startup = statistics.median(startups)
-    print(f"Ray start-up (ray.init + one task), median of 3: {startup:.2f} s\n")
+    startup = statistics.median(init_s + imports_s for init_s, imports_s in startups)
+    init_s = statistics.median(init_s for init_s, _ in startups)
+    imports_s = statistics.median(imports_s for _, imports_s in startups)
+    print(
+        f"Ray start-up, median of 3: {startup:.2f} s (ray.init {init_s:.2f} s, "
+        f"then the workers' first imports {imports_s:.2f} s)\n"
+    )
     print("| case | pair | local s | ray s | ray / local | ray minus start-up / local | peak MB local | peak MB ray |")
     print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as scratch:
