@@ -15,9 +15,10 @@ from dcte_sb3.envs.search import (
 from dcte_sb3.world.grid import MOVES
 
 
-def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | None:
-    """A small random window: obstacles, often reservations, random options. The reference
-    search steps the env once per state and joint action, so three robots get tiny windows."""
+def random_env(rng: np.random.Generator, n_robots: int, first_on_goal: bool = False) -> JointActionGridEnv | None:
+    """A small random window: obstacles, often reservations, random options (robot 1 starting
+    on its goal if ``first_on_goal``). The reference search steps the env once per state and
+    joint action, so three robots get tiny windows."""
     rows, cols = (int(n) for n in rng.integers(2, 5 if n_robots < 3 else 4, size=2))
     grid = rng.random((rows, cols)) < 0.2
     free = np.argwhere(~grid)
@@ -36,11 +37,14 @@ def random_env(rng: np.random.Generator, n_robots: int) -> JointActionGridEnv | 
                 if 0 <= row + step[0] < rows and 0 <= col + step[1] < cols and not grid[row + step[0], col + step[1]]:
                     row, col = row + step[0], col + step[1]
         reservations = SpaceTimeReservations(holder)
+    goals = [tuple(free[i]) for i in pick[n_robots:]]
+    if first_on_goal:
+        goals[0] = tuple(free[pick[0]])
     try:
         return JointActionGridEnv(
             grid,
             [tuple(free[i]) for i in pick[:n_robots]],
-            [tuple(free[i]) for i in pick[n_robots:]],
+            goals,
             reservations=reservations,
             park_at_goal=bool(rng.random() < 0.5),
             start_time=int(rng.integers(0, 3)),
@@ -64,9 +68,14 @@ def test_the_layered_search_agrees_with_stepping_the_env_on_random_windows():
     assert outcomes.count(None) >= 10 and len({n for n in outcomes if n is not None}) >= 4
 
 
-def lowest_cost_by_stepping(env) -> int | None:
+def lowest_cost_by_stepping(env, rested=()) -> int | None:
     """Every collision-free episode of ``env``, by stepping it: the lowest sum of each robot's
-    arrival on its goal for good (how a greedy rollout's cost is counted) at success."""
+    arrival on its goal for good (how a greedy rollout's cost is counted) at success, plus
+    ``rested[i]`` for a robot i whose arrival is not at the start."""
+
+    def cost(arrivals):
+        return sum(arrivals) + sum(rested[i] for i, arrival in enumerate(arrivals) if rested and arrival > 0)
+
     env.reset(seed=0)
     on_goal = (env.positions == env.goals).all(axis=1)
     if on_goal.all():
@@ -88,7 +97,7 @@ def lowest_cost_by_stepping(env) -> int | None:
                 for arrival, now in zip(arrivals, on_goal)
             )
             if info["is_success"]:
-                best = sum(reached) if best is None else min(best, sum(reached))
+                best = cost(reached) if best is None else min(best, cost(reached))
                 continue
             state = (env.positions.tobytes(), env.at_goal.tobytes(), steps + 1, reached)
             if state not in seen:
@@ -110,6 +119,20 @@ def test_the_lowest_sum_of_costs_agrees_with_every_episode_stepped_on_random_win
             below_makespan_bound += expected < env.n_robots * fewest_steps_to_success(env)
     # some windows' cheapest plan lets one robot finish early: not just the makespan times robots
     assert below_makespan_bound >= 3
+
+
+def test_the_lowest_sum_of_costs_counts_a_robot_that_leaves_its_goal_with_its_rest_before():
+    rng = np.random.default_rng(2)
+    cases = [random_env(rng, 2, first_on_goal=True) for _ in range(160)]
+    envs = [env for env in cases if env is not None and env.max_episode_steps <= 4]
+    changed = 0
+    for env in envs:
+        rested = (5, 0)
+        expected = lowest_cost_by_stepping(env, rested)
+        assert lowest_sum_of_costs(env, rested=rested) == expected
+        changed += expected is not None and expected != lowest_cost_by_stepping(env)
+    # in some windows the cheapest plan moves robot 1 off its goal: there the rest counts
+    assert len(envs) >= 20 and changed >= 3
 
 
 def played(env, actions) -> tuple[list, bool]:

@@ -3,6 +3,7 @@ robot's reservations in the window (benchmarks/stage3_windows.py runs it over se
 
 import functools
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ from dcte_sb3.pipeline.replan import (
     check_joint_settings,
     collision_area,
     replan_jointly,
+    rested_on_goal,
     window_env,
     without_needless_waits,
 )
@@ -29,6 +31,7 @@ from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.rl.callbacks import GreedyRollout
+from dcte_sb3.rl.training import TrainingResult
 from dcte_sb3.world.grid import STOP
 
 # A one-cell corridor with a siding above (1, 3). Robot 1 sits on its goal (1, 3), right under
@@ -71,8 +74,10 @@ def test_the_tuned_joint_learner_moves_the_parked_robot_aside_within_a_small_bud
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     assert replan.segments is not None, replan.report.details["attempts"]
     attempt = replan.report.details["attempts"][0]
-    # the search's, before training: robot 2's 4 steps, robot 1 back on its goal at step 3
-    assert (attempt["fewest_steps"], attempt["lowest_cost"]) == (4, 7) and attempt["cost"] >= 7
+    # the search's, before training: robot 2's 4 steps, robot 1 back on its goal at step 3, and
+    # the step it has rested there before the window (from t = 0 to t = 1)
+    assert attempt["rested"] == [1, 0]
+    assert (attempt["fewest_steps"], attempt["lowest_cost"]) == (4, 8) and attempt["cost"] >= 8
     assert replan.report.env_steps <= 2 * 15000
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)
@@ -240,7 +245,7 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
             problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), search_areas=search_areas
         )
     assert seen["patience"] == patience  # the agent's is 2
-    assert seen["lowest_cost"] == (7 if search_areas else 4)  # the search's, or the shortest paths'
+    assert seen["lowest_cost"] == (8 if search_areas else 4)  # the search's, or the shortest paths'
 
 
 def test_a_negative_patience_above_the_lowest_cost_is_refused():
@@ -264,3 +269,75 @@ def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     assert seen["lowest_cost"] == 4 and seen["patience"] == 2  # the shortest paths' bound, the agent's patience
+
+
+# A lane (row 1) with a siding above (0, 2) and, below, a loop around a wall. Robot 1 arrived on
+# its goal (1, 2) at t = 1 and rests there; robot 2 waits at (1, 0) until t = 9 (as a spliced
+# plan can) and then runs the lane east through robot 1's goal at t = 11. Inside the window
+# robot 1 stepping into the siding and back (arrival 3, robot 2 in 4: 7) is cheaper than robot 2
+# taking the loop (8); in the whole plan it is not, since robot 1 then arrives at t = 12, not 1.
+LOOP_ROWS = ["@@.@@", ".....", ".@@@.", "....."]
+LOOP = np.array([[cell == "@" for cell in row] for row in LOOP_ROWS])
+RESTING = ((0, 2), (1, 2))
+PASSING = ((1, 0),) * 10 + ((1, 1), (1, 2), (1, 3), (1, 4))
+SIDING = [(1, 2), (0, 2), (0, 2), (1, 2), (1, 2)]
+LANE_EAST = [(1, 0), (1, 1), (1, 2), (1, 3), (1, 4)]
+AROUND_THE_WALL = [(1, 0), (2, 0), (3, 0), (3, 1), (3, 2), (3, 3), (3, 4), (2, 4), (1, 4)]
+
+
+def resting_and_passing():
+    plan = Plan((RESTING, PASSING))
+    problem = PlanningProblem(LOOP, (RESTING[0], PASSING[0]), (RESTING[-1], PASSING[-1]))
+    return problem, plan
+
+
+def joint(*paths):
+    horizon = max(len(path) for path in paths)
+    padded = [list(path) + [path[-1]] * (horizon - len(path)) for path in paths]
+    return GreedyRollout(positions=[list(step) for step in zip(*padded)], success=True, collided=False)
+
+
+def test_a_robot_resting_on_its_goal_costs_its_rest_when_it_steps_aside():
+    problem, plan = resting_and_passing()
+    area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
+    assert (area.t_start, area.t_end) == (9, 13)
+    assert rested_on_goal(plan, area) == (8, 0)  # robot 1 since t = 1; robot 2 is not there yet
+    _, options = joint_agent(agent())
+    env = window_env(problem, plan, area, options)
+    aside, around = joint(SIDING, LANE_EAST), joint(RESTING[-1:], AROUND_THE_WALL)
+    assert is_valid_joint_plan(env, aside.positions) and is_valid_joint_plan(env, around.positions)
+    assert (aside.cost, around.cost) == (7, 8)
+    rested = replace(aside, rested=(8, 0)), replace(around, rested=(8, 0))
+    assert (rested[0].cost, rested[1].cost) == (15, 8)  # robot 1's arrival at t = 12 counts
+    assert lowest_sum_of_costs(env) == 7 and lowest_sum_of_costs(env, rested=(8, 0)) == 8
+
+
+def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatch):
+    """What the training of the area gets: the lowest cost with the rest, and a judge that
+    prefers robot 2's loop to robot 1 stepping aside; without the rest the siding would win."""
+    problem, plan = resting_and_passing()
+    seen = {}
+
+    def judged_training(make_env, make_model, **kwargs):
+        seen.update(kwargs)
+        env = make_env()
+        model = PERDQN("MlpPolicy", env, learning_starts=10**6)
+        model.set_logger(configure(None, []))
+        callback = callbacks.GreedyPathCallback(env, check_freq=1, patience=2, lowest_cost=kwargs["lowest_cost"])
+        callback.refine = kwargs["refine"]
+        plans = iter([joint(SIDING, LANE_EAST), joint(RESTING[-1:], AROUND_THE_WALL)])
+        monkeypatch.setattr(callbacks, "greedy_rollout", lambda model, env: next(plans))
+        callback.init_callback(model)
+        for step in (1, 2):
+            callback.num_timesteps = step
+            seen[f"goes on after check {step}"] = callback._on_step()
+        return TrainingResult(model, callback.best, 2, 1, 0.0)
+
+    monkeypatch.setattr(replan_module, "train_on_grid", judged_training)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    attempt = replan.report.details["attempts"][0]
+    assert (attempt["rested"], attempt["lowest_cost"], attempt["cost"]) == ([8, 0], 8, 8)
+    # the siding is judged dearer than the loop, and the loop as cheap as any: training stops
+    assert seen["lowest_cost"] == 8 and seen["goes on after check 1"] and not seen["goes on after check 2"]
+    assert replan.segments[0] == (RESTING[-1],) * len(replan.segments[0])  # robot 1 never moves
+    assert list(replan.segments[1]) == AROUND_THE_WALL

@@ -103,11 +103,14 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
     return None
 
 
-def lowest_sum_of_costs(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES) -> int | None:
+def lowest_sum_of_costs(
+    env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES, rested: Sequence[int] = ()
+) -> int | None:
     """The lowest sum of costs of a collision-free plan to success in ``env``, as
     :attr:`~dcte_sb3.rl.callbacks.GreedyRollout.cost` counts a rollout's (each robot's cost is the
-    step from which it stays on its goal; the episode ends when all robots are on their goals at
-    once), or ``None`` when no plan exists within ``max_episode_steps``.
+    step from which it stays on its goal, plus ``rested[i]`` if robot i starts on its goal and
+    leaves it; the episode ends when all robots are on their goals at once), or ``None`` when no
+    plan exists within ``max_episode_steps``.
 
     Dynamic programming over the steps: a state is the robots' cells plus the set of robots
     that stay on their goals from now on (a robot on its goal may join it, and then stops for
@@ -118,6 +121,7 @@ def lowest_sum_of_costs(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES)
     cell tuple, and no early end without a plan): ask that one first whether a plan exists.
 
     :param max_states: most states a step's set may hold.
+    :param rested: per robot, steps it has already rested on its goal (see ``GreedyRollout``).
     :raises SearchLimitReached: when a set would hold more.
     """
     rules = _JointRules.of(env)
@@ -125,6 +129,11 @@ def lowest_sum_of_costs(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES)
         return 0
     zero = np.zeros(1, dtype=np.int64)
     states, staying, cost = _may_stay(rules, rules.starts[None, :], zero, zero)
+    if len(rested):
+        # a robot on its goal at the start that does not stay there from now on leaves it
+        on_goal = (rules.starts == rules.goals) & (np.asarray(rested, dtype=np.int64) > 0)
+        for robot in np.nonzero(on_goal)[0]:
+            cost = cost + np.where(staying & (1 << int(robot)), 0, int(rested[robot]))
     best: int | None = None
     for elapsed in range(env.max_episode_steps):
         t = env.start_time + elapsed

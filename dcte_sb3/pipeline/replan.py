@@ -24,7 +24,7 @@ import functools
 import time
 import zlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -305,10 +305,13 @@ def replan_jointly(
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
             continue
+        rested = rested_on_goal(plan, area)
+        if any(rested):
+            record["rested"] = list(rested)
         # no joint plan costs less than the sum of the robots' own shortest paths
         lowest_cost: int | None = int(probe.shortest_distances.sum())
         if search_areas:
-            lowest_cost = _search_area(probe, record, lowest_cost)
+            lowest_cost = _search_area(probe, record, lowest_cost, rested)
             if lowest_cost is None:
                 record["result"] = "no joint plan in this area (exhaustive search): not trained"
                 continue
@@ -333,7 +336,7 @@ def replan_jointly(
             deadline=context.deadline,
             lowest_cost=lowest_cost,
             give_up_after=None if give_up_steps is None else int(give_up_steps) * (len(area.robots) - 1),
-            refine=functools.partial(without_needless_waits, probe) if drop_needless_waits else None,
+            refine=functools.partial(_judged, probe, rested, drop_needless_waits),
         )
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
@@ -353,6 +356,25 @@ def replan_jointly(
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
 
 
+def rested_on_goal(plan: Plan, area: CollisionArea) -> tuple[int, ...]:
+    """Per robot of ``area``, the steps it has rested on its goal for good when the window
+    starts (0 if it has not arrived for good by then). Such a robot that steps aside in the
+    window arrives anew, and its cost in the whole plan grows by those steps as well: costing
+    it the window's few steps alone is how a plan came to park a robot on its goal and, fifty
+    steps on, move it aside for a robot that could have passed it."""
+    costs = plan.costs
+    return tuple(max(0, area.t_start - costs[robot]) for robot in area.robots)
+
+
+def _judged(
+    env: JointActionGridEnv, rested: tuple[int, ...], drop_waits: bool, rollout: GreedyRollout
+) -> GreedyRollout:
+    """A solved rollout of ``env`` as stage 3 judges it: costed with ``rested``
+    (:func:`rested_on_goal`), and without its needless waits if ``drop_waits``."""
+    rollout = replace(rollout, rested=rested)
+    return without_needless_waits(env, rollout) if drop_waits else rollout
+
+
 def without_needless_waits(env: JointActionGridEnv, rollout: GreedyRollout) -> GreedyRollout:
     """``rollout`` (a solved one of ``env``) with waits and loops dropped, one robot's at a time,
     longest first, wherever the joint plan stays valid in ``env`` (:func:`is_valid_joint_plan`:
@@ -365,14 +387,16 @@ def without_needless_waits(env: JointActionGridEnv, rollout: GreedyRollout) -> G
         for robot in range(env.n_robots):
             for first, second in revisit_cuts(paths[robot]):
                 trial = paths[:robot] + [paths[robot][: first + 1] + paths[robot][second + 1 :]] + paths[robot + 1 :]
-                shorter = _joint_positions(trial, env)
+                shorter = _joint_positions(trial, env, rollout.rested)
                 if shorter is not None and shorter.cost < cost and is_valid_joint_plan(env, shorter.positions):
                     paths, cost, improved = [shorter.path(k) for k in range(env.n_robots)], shorter.cost, True
                     break
-    return GreedyRollout(positions=[list(step) for step in zip(*paths)], success=True, collided=False)
+    return GreedyRollout([list(step) for step in zip(*paths)], success=True, collided=False, rested=rollout.rested)
 
 
-def _joint_positions(paths: list[list[tuple[int, int]]], env: JointActionGridEnv) -> GreedyRollout | None:
+def _joint_positions(
+    paths: list[list[tuple[int, int]]], env: JointActionGridEnv, rested: tuple[int, ...] = ()
+) -> GreedyRollout | None:
     """Per-robot paths as one episode: each robot waits on its last cell once its path ends, and
     the episode ends at the first step with every robot on its goal (``None`` if there is none)."""
     horizon = max(len(path) for path in paths)
@@ -382,17 +406,19 @@ def _joint_positions(paths: list[list[tuple[int, int]]], env: JointActionGridEnv
     if end is None:
         return None
     steps = [list(step) for step in zip(*(path[: end + 1] for path in padded))]
-    return GreedyRollout(positions=steps, success=True, collided=False)
+    return GreedyRollout(positions=steps, success=True, collided=False, rested=rested)
 
 
-def _search_area(env: JointActionGridEnv, record: dict[str, Any], lower_bound: int) -> int | None:
+def _search_area(
+    env: JointActionGridEnv, record: dict[str, Any], lower_bound: int, rested: tuple[int, ...] = ()
+) -> int | None:
     """The lowest sum of costs of a joint plan in ``env``, by exhaustive search, or ``None`` when
     it has none; ``lower_bound`` when the search is too large to decide. What it found goes into
     ``record``: ``fewest_steps`` and ``lowest_cost`` (``null`` for no plan), or ``search``."""
     started = time.perf_counter()
     try:
         record["fewest_steps"] = fewest_steps_to_success(env)
-        record["lowest_cost"] = None if record["fewest_steps"] is None else lowest_sum_of_costs(env)
+        record["lowest_cost"] = None if record["fewest_steps"] is None else lowest_sum_of_costs(env, rested=rested)
     except SearchLimitReached as limit:
         record["search"] = f"undecided: {limit}"
         return lower_bound

@@ -18,11 +18,17 @@ from dcte_sb3.world.grid import Cell
 
 @dataclass(frozen=True)
 class GreedyRollout:
-    """The deterministic policy's episode: ``positions[t][i]`` is robot i's cell at step t."""
+    """The deterministic policy's episode: ``positions[t][i]`` is robot i's cell at step t.
+
+    ``rested[i]``, when given, is how many steps robot i had already rested on its goal before
+    the episode (an episode that replans a window of a longer plan): if it leaves its goal, it
+    arrives anew, and those steps count in its cost as well.
+    """
 
     positions: list[list[Cell]]
     success: bool
     collided: bool
+    rested: tuple[int, ...] = ()
 
     @property
     def solved(self) -> bool:
@@ -35,8 +41,9 @@ class GreedyRollout:
 
     @property
     def cost(self) -> int:
-        """Sum over robots of the step from which each stays on its final cell: the sum of
-        costs of the rollout (for one robot, its steps)."""
+        """Sum over robots of the step from which each stays on its final cell, plus ``rested``
+        of each robot that left its goal: the sum of costs of the rollout (for one robot, its
+        steps)."""
         total = 0
         for robot in range(len(self.positions[0])):
             final = self.positions[-1][robot]
@@ -44,6 +51,8 @@ class GreedyRollout:
             while arrival > 0 and self.positions[arrival - 1][robot] == final:
                 arrival -= 1
             total += arrival
+            if arrival > 0 and self.rested:
+                total += self.rested[robot]
         return total
 
     def path(self, robot: int = 0) -> list[Cell]:
