@@ -218,6 +218,19 @@ def test_leaving_and_coming_back_to_the_goal_pays_nothing():
     assert rewards == [1.0, -1.0, 1.0, -1.0, 1.0] and sum(rewards) == 1.0  # the goal's +1, once
 
 
+def test_a_robot_given_a_leave_goal_reward_pays_it_each_time_it_steps_off_its_goal():
+    grid = np.array([[1, 0, 1, 1], [0, 0, 0, 0]], dtype=bool)
+    env = JointActionGridEnv(
+        grid, [(1, 1), (1, 0)], [(1, 1), (1, 3)], park_at_goal=False, leave_goal_rewards=[-1.0, -5.0]
+    )
+    env.reset(seed=0)
+    assert env.step(joint(UP, STOP))[1] == -2.0  # its goal's +1 back, and the -1 for leaving
+    assert env.step(joint(DOWN, STOP))[1] == 1.0
+    assert env.step(joint(UP, RIGHT))[1] == -2.0  # robot 2 has no goal to leave yet
+    with pytest.raises(ValueError, match=r"leave_goal_rewards must give one reward per robot \(2\), got \[-1.0\]"):
+        JointActionGridEnv(grid, [(1, 1), (1, 0)], [(1, 1), (1, 3)], park_at_goal=False, leave_goal_rewards=[-1.0])
+
+
 def test_cell_observation_is_onehot_as_the_network_sees_it(paper3):
     import torch as th
     from stable_baselines3.common.preprocessing import preprocess_obs

@@ -66,6 +66,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         move_reward: float = MOVE_REWARD,
         collision_reward: float = COLLISION_REWARD,
         return_to_start_reward: float = RETURN_TO_START_REWARD,
+        leave_goal_rewards: Sequence[float] | None = None,
         static_reserved: object | None = None,
         reservations: SpaceTimeReservations | None = None,
         start_time: int = 0,
@@ -109,6 +110,11 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self.move_reward = move_reward
         self.collision_reward = collision_reward
         self.return_to_start_reward = return_to_start_reward
+        self.leave_goal_rewards = None if leave_goal_rewards is None else np.asarray(leave_goal_rewards, dtype=float)
+        if self.leave_goal_rewards is not None and self.leave_goal_rewards.shape != (self.n_robots,):
+            raise ValueError(
+                f"leave_goal_rewards must give one reward per robot ({self.n_robots}), got {list(leave_goal_rewards)}"
+            )
         self.reservations = reservations
         self.start_time = int(start_time)
         self.render_mode = render_mode
@@ -224,6 +230,8 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         rewards[returned] = self.return_to_start_reward
         rewards[arrived] = self.goal_reward
         rewards[left] = -self.goal_reward
+        if self.leave_goal_rewards is not None:
+            rewards[left] += self.leave_goal_rewards[left]
         rewards[collided] = self.collision_reward
 
         at_goal = self._at_goal | arrived if self.park_at_goal else on_goal

@@ -43,6 +43,11 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
 :param shaping_gamma: the discount used in F: the agent's gamma for exact invariance, or 1.
 :param goal_reward, move_reward, collision_reward, return_to_start_reward: the paper's +1, 0,
     -1, -1, for ablations.
+:param leave_goal_rewards: per robot, a reward added when it leaves its goal (on top of giving
+    its goal reward back; ``park_at_goal=False`` only). Joint replanning gives one to a robot
+    that has rested on its goal before the window: leaving it there costs the plan every step it
+    had rested, which the paper's rewards, with no cost per step, cannot tell apart from a
+    short detour of another robot.
 :param static_reserved: cells that count as obstacles (a bool mask or a list of cells): the paper
     turns confirmed paths and a safety margin around them into obstacles.
 :param reservations: :class:`~dcte_sb3.envs.SpaceTimeReservations`, cells taken at given steps.

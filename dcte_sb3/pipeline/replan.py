@@ -241,6 +241,7 @@ def replan_jointly(
     search_areas: bool = True,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
+    rested_leave_reward: float = -1.0,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -270,6 +271,11 @@ def replan_jointly(
         a training on an area whose lowest cost the search found, if longer than the agent's:
         such a training stops at once on a plan that cheap, so the longer patience only goes to
         plans above it (``None``: the agent's patience).
+    :param rested_leave_reward: the reward (``leave_goal_rewards``) of a robot that steps off
+        the goal it has rested on before the window (:func:`rested_on_goal`), besides giving its
+        goal reward back (0: none). Judged by the whole plan, such a step costs every step of the
+        rest; without it the learner, rewarded for finishing early and not per step, keeps
+        moving the resting robot aside rather than taking another robot around it.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -297,17 +303,20 @@ def replan_jointly(
         if area.ends:
             record["ends"] = list(area.ends)
         details["attempts"].append(record)
+        rested = rested_on_goal(plan, area)
+        if any(rested):
+            record["rested"] = list(rested)
+        area_options = options
+        if rested_leave_reward and any(rested):
+            area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
         make_env = functools.partial(
-            window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, partners
+            window_env, problem, plan, area, area_options, confirmed_paths_as, safety_margin, partners
         )
         try:
             probe = make_env()
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
             continue
-        rested = rested_on_goal(plan, area)
-        if any(rested):
-            record["rested"] = list(rested)
         # no joint plan costs less than the sum of the robots' own shortest paths
         lowest_cost: int | None = int(probe.shortest_distances.sum())
         if search_areas:

@@ -34,5 +34,10 @@ drop_needless_waits: true
 # cost the search found: it stops at once on a plan that cheap, so this only lets plans above
 # the lowest go on learning. paper3 seed 7 (2 above the optimum with the agent's 2) reached it.
 patience_above_lowest: 4
+# Reward of a robot stepping off the goal it rested on before the window, besides giving its
+# goal reward back (0: none). A plan pays every step of that rest (the robot arrives anew), and
+# three quarters of what maze-32-32-2 plans at 16 robots cost above the shortest paths was such
+# steps aside (benchmarks/).
+rested_leave_reward: -1.0
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
