@@ -253,6 +253,11 @@ def test_a_negative_patience_above_the_lowest_cost_is_refused():
         check_joint_settings(patience_above_lowest=-1)
 
 
+def test_a_reward_for_stepping_off_a_rested_goal_is_refused():
+    with pytest.raises(ValueError, match="rested_leave_reward must be at most 0, got 0.5"):
+        check_joint_settings(rested_leave_reward=0.5)
+
+
 def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound(monkeypatch):
     problem, plan = corridor()
     seen = {}
@@ -341,3 +346,13 @@ def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatc
     assert seen["lowest_cost"] == 8 and seen["goes on after check 1"] and not seen["goes on after check 2"]
     assert replan.segments[0] == (RESTING[-1],) * len(replan.segments[0])  # robot 1 never moves
     assert list(replan.segments[1]) == AROUND_THE_WALL
+
+
+@pytest.mark.slow
+def test_the_joint_learner_takes_the_passing_robot_around_the_robot_resting_on_its_goal():
+    problem, plan = resting_and_passing()
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    assert replan.segments is not None, replan.report.details["attempts"]
+    attempt = replan.report.details["attempts"][-1]
+    assert attempt["cost"] == attempt["lowest_cost"] == 8, attempt
+    assert set(replan.segments[0]) == {RESTING[-1]}  # robot 1 never leaves its goal

@@ -208,6 +208,7 @@ def check_joint_settings(
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
+    rested_leave_reward: float = 0.0,
     **_other: Any,
 ) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
@@ -221,6 +222,9 @@ def check_joint_settings(
         raise ValueError(f"max_conflict_steps must be at least 0 or null, got {max_conflict_steps}")
     if patience_above_lowest is not None and patience_above_lowest < 0:
         raise ValueError(f"patience_above_lowest must be at least 0 or null, got {patience_above_lowest}")
+    if rested_leave_reward > 0:
+        # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
+        raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
 
 
 def replan_jointly(
@@ -241,7 +245,7 @@ def replan_jointly(
     search_areas: bool = True,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
-    rested_leave_reward: float = -1.0,
+    rested_leave_reward: float = -3.0,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -287,6 +291,7 @@ def replan_jointly(
         give_up_steps=give_up_steps,
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
+        rested_leave_reward=rested_leave_reward,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -306,14 +311,9 @@ def replan_jointly(
         rested = rested_on_goal(plan, area)
         if any(rested):
             record["rested"] = list(rested)
-        area_options = options
-        if rested_leave_reward and any(rested):
-            area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
-        make_env = functools.partial(
-            window_env, problem, plan, area, area_options, confirmed_paths_as, safety_margin, partners
-        )
+        area_env = functools.partial(window_env, problem, plan, area)
         try:
-            probe = make_env()
+            probe = area_env(options, confirmed_paths_as, safety_margin, partners)
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
             continue
@@ -324,6 +324,12 @@ def replan_jointly(
             if lowest_cost is None:
                 record["result"] = "no joint plan in this area (exhaustive search): not trained"
                 continue
+        area_options = options
+        # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
+        # off is what the learner must do, and is not held against it.
+        if rested_leave_reward and any(rested) and record.get("resting_robots_stay") is not False:
+            area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
+        make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, partners)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
         patience = early.patience
@@ -423,12 +429,22 @@ def _search_area(
 ) -> int | None:
     """The lowest sum of costs of a joint plan in ``env``, by exhaustive search, or ``None`` when
     it has none; ``lower_bound`` when the search is too large to decide. What it found goes into
-    ``record``: ``fewest_steps`` and ``lowest_cost`` (``null`` for no plan), or ``search``."""
+    ``record``: ``fewest_steps`` and ``lowest_cost`` (``null`` for no plan), or ``search``; with
+    robots that have ``rested`` on their goals, also ``resting_robots_stay``: whether a plan that
+    keeps them all on their goals is as cheap as any."""
     started = time.perf_counter()
     try:
         record["fewest_steps"] = fewest_steps_to_success(env)
         record["lowest_cost"] = None if record["fewest_steps"] is None else lowest_sum_of_costs(env, rested=rested)
+        if record["lowest_cost"] is not None and any(rested):
+            # a rest larger than any plan's cost: a plan pays it only if no plan keeps them
+            never = env.max_episode_steps * env.n_robots + 1
+            staying = lowest_sum_of_costs(env, rested=[never if r else 0 for r in rested])
+            record["resting_robots_stay"] = staying == record["lowest_cost"]
     except SearchLimitReached as limit:
+        if "lowest_cost" in record:
+            record["search"] = f"whether the resting robots can stay undecided: {limit}"
+            return record["lowest_cost"]
         record["search"] = f"undecided: {limit}"
         return lower_bound
     finally:

@@ -38,6 +38,6 @@ patience_above_lowest: 4
 # goal reward back (0: none). A plan pays every step of that rest (the robot arrives anew), and
 # three quarters of what maze-32-32-2 plans at 16 robots cost above the shortest paths was such
 # steps aside (benchmarks/).
-rested_leave_reward: -1.0
+rested_leave_reward: -3.0
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
