@@ -356,3 +356,50 @@ def test_the_joint_learner_takes_the_passing_robot_around_the_robot_resting_on_i
     attempt = replan.report.details["attempts"][-1]
     assert attempt["cost"] == attempt["lowest_cost"] == 8, attempt
     assert set(replan.segments[0]) == {RESTING[-1]}  # robot 1 never leaves its goal
+
+
+@pytest.mark.parametrize(
+    "case, stays, rewards",
+    [(resting_and_passing, True, [-3.0, 0.0]), (corridor, False, None)],
+    ids=["a loop around the resting robot", "a one-cell corridor"],
+)
+def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_plan_needs_it(
+    monkeypatch, case, stays, rewards
+):
+    """Around the wall, robot 2's loop is the cheapest plan and robot 1 stepping off its goal is
+    penalised; in the corridor robot 1 must step into the siding, and is not."""
+    problem, plan = case()
+    seen = {}
+
+    def no_training(make_env, make_model, **kwargs):
+        seen["env"] = make_env()
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    rewards_given = seen["env"].leave_goal_rewards
+    assert (None if rewards_given is None else rewards_given.tolist()) == rewards
+    search = {}
+    replan_module._search_area(window_of(problem, plan), search, 0, rested_on_goal(plan, replan_area(problem, plan)))
+    assert search["resting_robots_stay"] is stays
+
+
+def replan_area(problem, plan):
+    return collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
+
+
+def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_without(monkeypatch):
+    problem, plan = resting_and_passing()
+    given = []
+
+    def learns_nothing(make_env, make_model, **kwargs):
+        env = make_env()
+        given.append(None if env.leave_goal_rewards is None else env.leave_goal_rewards.tolist())
+        return TrainingResult(None, None, 100, None, 0.0)
+
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    assert replan.segments is None
+    assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
+    assert [a.get("leave_goal_rewards") for a in replan.report.details["attempts"]] == [[-3.0, 0.0], None, None]

@@ -13,7 +13,10 @@ attempt to learn nothing, and a training stops as soon as its greedy plan costs 
 the cheapest, since it cannot improve. The search only decides that; the plan is always the
 learner's. Each solved greedy plan is judged without the waits and loops it does not need
 (dropped wherever the plan stays valid in the area, as stage 4 does to the spliced plan), so a
-training ends on a plan that stage 4 would have made as cheap as any.
+training ends on a plan that stage 4 would have made as cheap as any. A robot that has rested
+on its goal before the window and steps off it arrives anew, so plans are costed with its rest
+(:func:`rested_on_goal`), and where a plan without such a step is as cheap as any, the learner
+is rewarded against it.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -277,9 +280,11 @@ def replan_jointly(
         plans above it (``None``: the agent's patience).
     :param rested_leave_reward: the reward (``leave_goal_rewards``) of a robot that steps off
         the goal it has rested on before the window (:func:`rested_on_goal`), besides giving its
-        goal reward back (0: none). Judged by the whole plan, such a step costs every step of the
-        rest; without it the learner, rewarded for finishing early and not per step, keeps
-        moving the resting robot aside rather than taking another robot around it.
+        goal reward back (0: none), in an area whose cheapest plan keeps such robots on their
+        goals (``resting_robots_stay`` in the attempt record; also when the search is off or
+        undecided). Judged by the whole plan, such a step costs every step of the rest; without
+        the reward the learner, rewarded for finishing early and not per step, keeps moving the
+        resting robot aside rather than taking another robot around it.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -300,6 +305,7 @@ def replan_jointly(
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
     env_steps = 0
+    leave_reward_learned_nothing = False
     for attempt in range(max_attempts):
         area = collision_area(
             problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth, max_conflict_steps
@@ -326,9 +332,16 @@ def replan_jointly(
                 continue
         area_options = options
         # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
-        # off is what the learner must do, and is not held against it.
-        if rested_leave_reward and any(rested) and record.get("resting_robots_stay") is not False:
+        # off is what the learner must do, and is not held against it; nor once an attempt with
+        # the reward has learned no plan at all, since a plan that steps off beats none.
+        if (
+            rested_leave_reward
+            and any(rested)
+            and record.get("resting_robots_stay") is not False
+            and not leave_reward_learned_nothing
+        ):
             area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
+            record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, partners)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
@@ -356,6 +369,7 @@ def replan_jointly(
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:
+            leave_reward_learned_nothing |= "leave_goal_rewards" in record
             record["result"] = (
                 f"gave up after {result.env_steps} steps without a solved rollout"
                 if result.gave_up

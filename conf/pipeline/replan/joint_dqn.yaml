@@ -35,9 +35,10 @@ drop_needless_waits: true
 # the lowest go on learning. paper3 seed 7 (2 above the optimum with the agent's 2) reached it.
 patience_above_lowest: 4
 # Reward of a robot stepping off the goal it rested on before the window, besides giving its
-# goal reward back (0: none). A plan pays every step of that rest (the robot arrives anew), and
-# three quarters of what maze-32-32-2 plans at 16 robots cost above the shortest paths was such
-# steps aside (benchmarks/).
+# goal reward back (0: none), where the area's cheapest plan keeps it there. The plan pays every
+# step of that rest (the robot arrives anew): such steps were 451 of the 565 above the shortest
+# paths in maze-32-32-2 plans at 16 robots, and 92 with this (benchmarks/). -1 was too weak on a
+# unit window (0 of 3 seeds took the other robot around), -3 took 3 of 3.
 rested_leave_reward: -3.0
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
