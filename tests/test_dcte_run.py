@@ -50,6 +50,8 @@ def test_dcte_run_plans_validates_and_writes_its_outputs(tmp_path, scenario):
     assert result["sum_of_costs"] == plan.sum_of_costs and result["makespan"] == plan.makespan
     assert result["scenario"]["map"] == loaded.map_rows()
     assert result["env_steps"] == sum(stage["env_steps"] for stage in result["stages"]) > 0
+    # two workers with torch each: their PSS together is well above a bare interpreter's
+    assert 200 < result["peak_memory_mb"] < 4000
     assert {stage["name"] for stage in result["stages"]} >= {
         "decentralized_planning",
         "conflict_detection",
@@ -83,9 +85,9 @@ def test_bad_scenario_file_is_one_line_and_exit_status_2(tmp_path):
 
 
 def _without_times(record):
-    """A result.json without anything measured in seconds."""
+    """A result.json without anything measured in seconds or megabytes."""
     if isinstance(record, dict):
-        return {k: _without_times(v) for k, v in record.items() if "time" not in k}
+        return {k: _without_times(v) for k, v in record.items() if "time" not in k and "memory" not in k}
     if isinstance(record, list):
         return [_without_times(v) for v in record]
     return record

@@ -82,6 +82,19 @@ def test_tracked_runs_stay_apart_and_their_contacts_count_over_every_segment(tmp
     assert rows[("dcte", "pybullet")]["success_rate"] == 0.5
 
 
+def test_peak_memory_is_a_median_and_a_max_over_the_runs_that_measured_it(tmp_path):
+    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000, peak_memory_mb=900.0)
+    fake_result(tmp_path / "b", "dcte", 1, True, 28, 2.0, 8000, peak_memory_mb=1500.4)
+    fake_result(tmp_path / "c", "dcte", 2, True, 28, 2.0, 8000)  # a run from before it was measured
+    fake_result(tmp_path / "d", "cbs", 0, True, 28, 0.1, 0)
+    rows = rows_of(tmp_path)
+    assert rows[("dcte", 3)]["peak_memory_median_mb"] == pytest.approx(1200.2)
+    assert rows[("dcte", 3)]["peak_memory_max_mb"] == 1500.4
+    table = markdown(list(rows.values()))
+    assert table.splitlines()[2].endswith("| peak MB median [max] |")
+    assert "| 1,200 [1,500] |" in table and "| - [-] |" in table
+
+
 def test_variants_stay_apart_and_robot_counts_sort_as_numbers(tmp_path):
     for n in (16, 3, 32, 8):
         fake_result(tmp_path / f"d{n}", "dcte", 0, True, 28, 2.0, 8000, robots=n)

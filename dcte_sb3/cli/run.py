@@ -43,6 +43,7 @@ from dcte_sb3.cli.status import (
 )
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.deadline import Deadline, TimeLimitReached
+from dcte_sb3.memory import PeakMemory
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
@@ -177,6 +178,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
     started = time.perf_counter()
+    memory = PeakMemory().start()
     limit = cfg.get("time_limit_s")  # runs saved before time limits existed have none
     deadline = None if limit is None else Deadline.after(float(limit))
     scenario = _instantiate(cfg.scenario, "scenario")
@@ -209,6 +211,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             label=label,
             variant=variant,
             time_limit_s=limit,
+            peak_memory_mb=memory.peak_mb,
             **extra,
         )
 
@@ -245,6 +248,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         raise
     finally:
         workers.close()
+        memory.stop()
     wall_time = time.perf_counter() - started
     write_result(
         run_dir,

@@ -50,6 +50,8 @@ class RunRecord:
     env_steps: int
     time_limit_s: float | None = None
     contacts: int | None = None
+    #: the run's processes together (``dcte_sb3.memory``); ``None`` for runs that did not measure it
+    peak_memory_mb: float | None = None
 
     @property
     def success(self) -> bool:
@@ -139,6 +141,7 @@ def read_result(path: Path) -> RunRecord:
         wall_time_s=float(data["wall_time_s"]),
         env_steps=int(data["env_steps"]),
         time_limit_s=data.get("time_limit_s"),
+        peak_memory_mb=data.get("peak_memory_mb"),
         **_execution(data.get("stages")),
     )
 

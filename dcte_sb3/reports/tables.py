@@ -26,6 +26,7 @@ RUN_COLUMNS = (
     "lower_bound",
     "wall_time_s",
     "env_steps",
+    "peak_memory_mb",
     "status",
     "run_dir",
 )
@@ -59,6 +60,7 @@ def summarise(runs: list[RunRecord], by: str = "scenario") -> list[dict]:
         ratios = [r.cost_ratio for r in solved if r.cost_ratio is not None]
         bound_ratios = [r.lower_bound_ratio for r in solved if r.lower_bound_ratio is not None]
         contacts = [r.contacts for r in members if r.contacts is not None]
+        memory = [r.peak_memory_mb for r in members if r.peak_memory_mb is not None]
         rows.append(
             {
                 "section": section,
@@ -83,6 +85,8 @@ def summarise(runs: list[RunRecord], by: str = "scenario") -> list[dict]:
                 "cost_ratio_to_lower_bound_max": max(bound_ratios, default=None),
                 "time_limit_s": max((r.time_limit_s for r in members if r.time_limit_s), default=None),
                 "contacts": sum(contacts) if contacts else None,
+                "peak_memory_median_mb": _median(memory),
+                "peak_memory_max_mb": max(memory, default=None),
             }
         )
     rows.sort(key=sort_key)
@@ -120,7 +124,7 @@ def _outcomes(row: dict) -> str:
 HEADER = (
     "| pipeline | executor | robots | runs | success | outcomes | wall s median [min, max] "
     "| env steps median [min, max] | SoC median | at optimum | SoC / optimum median [max] "
-    "| SoC / lower bound median [max] | joint DQN / DCTE wall time | contacts |"
+    "| SoC / lower bound median [max] | joint DQN / DCTE wall time | contacts | peak MB median [max] |"
 )
 
 
@@ -133,7 +137,8 @@ def markdown_row(row: dict) -> str:
         f"{_fmt(row['sum_of_costs_median'], 1)} | {row['at_optimum']}/{row['with_optimum']} | "
         f"{_fmt(row['cost_ratio_to_optimum_median'], 3)} [{_fmt(row['cost_ratio_to_optimum_max'], 3)}] | "
         f"{_fmt(row['cost_ratio_to_lower_bound_median'], 3)} [{_fmt(row['cost_ratio_to_lower_bound_max'], 3)}] | "
-        f"{_fmt(row['joint_dqn_over_dcte_wall_time'])} | {_fmt(row['contacts'])} |"
+        f"{_fmt(row['joint_dqn_over_dcte_wall_time'])} | {_fmt(row['contacts'])} | "
+        f"{_fmt(row['peak_memory_median_mb'], 0)} [{_fmt(row['peak_memory_max_mb'], 0)}] |"
     )
 
 
@@ -169,6 +174,7 @@ def run_rows(runs: list[RunRecord], relative_to: Path | None = None) -> list[dic
                 "lower_bound": run.lower_bound,
                 "wall_time_s": run.wall_time_s,
                 "env_steps": run.env_steps,
+                "peak_memory_mb": run.peak_memory_mb,
                 "status": run.status,
                 "run_dir": str(directory),
             }
