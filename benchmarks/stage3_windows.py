@@ -1,25 +1,30 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
-    python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32 room64]
+    python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32 room64 maze32]
                                         [--agent tuned] [--variants "window (tuned)" ...]
 
 The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py``
 (two robots must pass each other by a siding while a third robot's confirmed path crosses the
 window), and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI
 room-32-32-4 (``even-1``) with 16 robots, and the pairs of robots in step on one route of
-room-64-64-8 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do not
-depend on a learned stage. Each window is first solved by an exhaustive search over joint
-states, with the reservations, which shows it has a joint plan and how short it can be. Then
-each variant of the agent preset (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the
-given budget for a pair in 5 x 5 cells) and the table gives how many seeds found a joint plan
-and their median steps to it.
+room-64-64-8 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do
+not depend on a learned stage. ``maze32`` holds windows of later rounds, stored with the plan
+that posed them (``benchmarks/windows/``: the hard ones of a maze-32-32-2 run with 32 robots and
+one it solved at once), each on the margin of its first area with a joint plan. Each window is
+first solved by an exhaustive search over joint states, with the reservations, which shows it
+has a joint plan and how short it can be. Then each variant of the agent preset (``--agent``,
+default tuned) trains ``replan_jointly`` once per seed (one attempt, the given budget for a pair
+in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many seeds found a
+joint plan and their median steps to it.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 import torch as th
@@ -30,9 +35,11 @@ from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, spl
 from dcte_sb3.pipeline.individual import astar_individual_paths
 from dcte_sb3.pipeline.plan import Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, replan_jointly, window_env
+from dcte_sb3.pipeline.replan import collision_area, conflict_partners, replan_jointly, window_env
 from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.world import load_scenario, random_scenario
+
+STORED_WINDOWS = Path(__file__).parent / "windows" / "maze32_even1_32robots.json"
 
 VARIANTS = {
     # the preset before the dense-cluster work: one-hot cells, parked robots frozen, 4 gradient steps
@@ -44,6 +51,11 @@ VARIANTS = {
     "window (tuned)": {},
     # per-robot utilities plus pairwise terms, summed into the joint values (dcte_sb3.rl.factored)
     "factored": {"joint_model": {"policy": "FactoredMlpPolicy"}},
+    "gamma 0.99": {"joint_model": {"gamma": 0.99}},
+    "3-step returns": {"joint_model": {"n_steps": 3}},
+    "budget x2": {"budget_factor": 2},
+    # the same exploration steps as the preset's budget: 0.3 of 30,000
+    "budget x2, exploration 0.15": {"budget_factor": 2, "joint_model": {"exploration_fraction": 0.15}},
 }
 
 
@@ -67,16 +79,32 @@ def first_round_groups(scenario) -> list[tuple[PlanningProblem, Plan, tuple[int,
     return [(problem, plan, group) for group in groups]
 
 
+def stored_windows(path: Path = STORED_WINDOWS) -> list[tuple[str, PlanningProblem, Plan, tuple[int, ...], int]]:
+    """The windows of ``path``: name, problem, the plan of their round, group and margin."""
+    stored = json.loads(path.read_text())
+    problem = PlanningProblem.from_scenario(load_scenario(stored["scenario"], num_robots=stored["num_robots"]))
+    cases = []
+    for window in stored["windows"]:
+        plan = Plan(tuple(tuple(tuple(cell) for cell in path) for path in window["paths"]))
+        group = tuple(robot - 1 for robot in window["robots"])
+        cases.append((window["name"], problem, plan, group, int(window["margin"])))
+    return cases
+
+
 # The window settings of the default stage 3, for the search and the trainings alike.
 STAGE3 = load_group_config("pipeline/replan", "joint_dqn")
 WINDOW = {"margin": STAGE3.margin, "max_conflict_steps": STAGE3.max_conflict_steps}
 
 
-def shortest_joint_plan(problem, plan, group) -> int | None:
+def shortest_joint_plan(problem, plan, group, margin: int = WINDOW["margin"]) -> int | None:
     """Fewest steps to a joint plan in the window's joint env of the tuned preset."""
-    area = collision_area(problem, plan, group, detect_conflicts(plan), **WINDOW)
+    window = WINDOW | {"margin": margin}
+    conflicts = detect_conflicts(plan)
+    area = collision_area(problem, plan, group, conflicts, **window)
     _, options = joint_agent(load_group_config("agent", "tuned"))
-    solution = shortest_solution(window_env(problem, plan, area, options))
+    # the group's conflict partners outside it are not reserved, as in stage 3
+    env = window_env(problem, plan, area, options, unconfirmed=conflict_partners(group, conflicts))
+    solution = shortest_solution(env)
     return None if solution is None else len(solution)
 
 
@@ -84,7 +112,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
-    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64"])
+    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", "maze32"])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
     parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
     args = parser.parse_args()
@@ -92,41 +120,47 @@ def main() -> None:
     cases = []
     for name in args.cases:
         if name == "corridor":
-            cases.append(("corridor", *corridor_case()))
+            cases.append(("corridor", *corridor_case(), WINDOW["margin"]))
         elif name == "open16":
             groups = first_round_groups(random_scenario(size=16, density=0.0, num_robots=16, instance=0))
-            cases += [(f"open16 robots {g[0] + 1}-{g[1] + 1}", p, pl, g) for p, pl, g in groups]
+            cases += [(f"open16 robots {g[0] + 1}-{g[1] + 1}", p, pl, g, WINDOW["margin"]) for p, pl, g in groups]
         elif name == "room32":
             groups = first_round_groups(load_scenario("movingai/room-32-32-4-even-1.scen", num_robots=16))
-            cases += [(f"room32 robots {g[0] + 1}-{g[1] + 1}", p, pl, g) for p, pl, g in groups]
+            cases += [(f"room32 robots {g[0] + 1}-{g[1] + 1}", p, pl, g, WINDOW["margin"]) for p, pl, g in groups]
         elif name == "room64":
             # the groups of robots in step on one route, the longest windows of the first round
             for scen in ("even-2", "even-5"):
                 groups = first_round_groups(load_scenario(f"movingai/room-64-64-8-{scen}.scen", num_robots=16))
                 cases += [
-                    (f"room64 {scen} robots {g[0] + 1}-{g[1] + 1}", p, pl, g)
+                    (f"room64 {scen} robots {g[0] + 1}-{g[1] + 1}", p, pl, g, WINDOW["margin"])
                     for p, pl, g in groups
                     if sum(set(c.robots) == set(g) for c in detect_conflicts(pl)) > 4
                 ]
+        elif name == "maze32":
+            cases += stored_windows()
+        else:
+            parser.error(f"unknown case {name!r}")
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
     print("|---|---|" + "---|" * len(args.variants))
-    for name, problem, plan, group in cases:
+    for name, problem, plan, group, margin in cases:
         cells = []
         for variant in args.variants:
             agent = load_group_config("agent", args.agent)
-            for section, values in VARIANTS[variant].items():
+            changes = dict(VARIANTS[variant])
+            agent.joint_timesteps = args.budget * changes.pop("budget_factor", 1)
+            for section, values in changes.items():
                 for key, value in values.items():
                     agent[section][key] = value
-            agent.joint_timesteps = args.budget
             solved = []
             for seed in range(args.seeds):
                 context = RunContext(agent=agent, seed=seed)
-                replan = replan_jointly(problem, plan, group, detect_conflicts(plan), context, max_attempts=1, **WINDOW)
+                window = WINDOW | {"margin": margin}
+                replan = replan_jointly(problem, plan, group, detect_conflicts(plan), context, max_attempts=1, **window)
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""
             cells.append(f"{len(solved)}/{args.seeds}{steps}")
-        shortest = shortest_joint_plan(problem, plan, group)
+        shortest = shortest_joint_plan(problem, plan, group, margin)
         print(f"| {name} | {shortest if shortest is not None else 'none'} | {' | '.join(cells)} |", flush=True)
 
 
