@@ -370,15 +370,6 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
     """Around the wall, robot 2's loop is the cheapest plan and robot 1 stepping off its goal is
     penalised; in the corridor robot 1 must step into the siding, and is not."""
     problem, plan = case()
-    rewards_given = first_training_env(monkeypatch, problem, plan).leave_goal_rewards
-    assert (None if rewards_given is None else rewards_given.tolist()) == rewards
-    search = {}
-    replan_module._search_area(window_of(problem, plan), search, 0, rested_on_goal(plan, replan_area(problem, plan)))
-    assert search["resting_robots_stay"] is stays
-
-
-def first_training_env(monkeypatch, problem, plan, **settings):
-    """The env stage 3's first training of robots 1 and 2 would get (it is not trained)."""
     seen = {}
 
     def no_training(make_env, make_model, **kwargs):
@@ -387,8 +378,12 @@ def first_training_env(monkeypatch, problem, plan, **settings):
 
     monkeypatch.setattr(replan_module, "train_on_grid", no_training)
     with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), **settings)
-    return seen["env"]
+        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    rewards_given = seen["env"].leave_goal_rewards
+    assert (None if rewards_given is None else rewards_given.tolist()) == rewards
+    search = {}
+    replan_module._search_area(window_of(problem, plan), search, 0, rested_on_goal(plan, replan_area(problem, plan)))
+    assert search["resting_robots_stay"] is stays
 
 
 def replan_area(problem, plan):
@@ -433,11 +428,22 @@ def test_where_a_small_area_moves_the_resting_robot_a_larger_one_with_a_detour_i
 @pytest.mark.parametrize("growth, margin", [(2, 2), (0, 1)])
 def test_stage3_trains_on_the_area_that_keeps_the_resting_robot(monkeypatch, growth, margin):
     problem, plan = resting_and_passing()
-    env = first_training_env(monkeypatch, problem, plan, margin=1, resting_area_growth=growth)
+    seen = {}
+
+    def no_training(make_env, make_model, **kwargs):
+        seen["env"] = make_env()
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0),
+            margin=1, resting_area_growth=growth,
+        )  # fmt: skip
     area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=margin, max_conflict_steps=4)
-    assert env.grid.shape == area.shape
+    assert seen["env"].grid.shape == area.shape
     # only the area with the loop rewards robot 1 for staying
-    leave = env.leave_goal_rewards
+    leave = seen["env"].leave_goal_rewards
     assert (None if leave is None else leave.tolist()) == ([-3.0, 0.0] if margin == 2 else None)
 
 
