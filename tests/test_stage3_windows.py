@@ -22,7 +22,6 @@ from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
     check_joint_settings,
     collision_area,
-    margin_keeping_resting_robots,
     replan_jointly,
     rested_on_goal,
     window_env,
@@ -404,49 +403,3 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
     assert replan.segments is None
     assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
     assert [a.get("leave_goal_rewards") for a in replan.report.details["attempts"]] == [[-3.0, 0.0], None, None]
-
-
-def test_where_a_small_area_moves_the_resting_robot_a_larger_one_with_a_detour_is_searched_for():
-    """With margin 1 the window ends before the loop around the wall: robot 1 must step into the
-    siding (13 with its rest); margin 2 holds the loop, whose plan keeps robot 1 on its goal (8)."""
-    problem, plan = resting_and_passing()
-    conflicts = detect_conflicts(plan)
-    _, options = joint_agent(agent())
-    searched = functools.partial(
-        replan_module._searched_area, problem, plan, (0, 1), conflicts, 4, options, "reservations", 0, ()
-    )
-    margin, tried = margin_keeping_resting_robots(searched, 1, 2)
-    assert margin == 2
-    assert tried == [
-        {"margin": 1, "fewest_steps": 2, "lowest_cost": 13, "resting_robots_stay": False},
-        {"margin": 2, "fewest_steps": 4, "lowest_cost": 8, "resting_robots_stay": True},
-    ]
-    assert margin_keeping_resting_robots(searched, 1, 0) == (1, tried[:1])  # not looked beyond
-    assert margin_keeping_resting_robots(searched, 2, 2) == (2, [])  # already kept there
-
-
-@pytest.mark.parametrize("growth, margin", [(2, 2), (0, 1)])
-def test_stage3_trains_on_the_area_that_keeps_the_resting_robot(monkeypatch, growth, margin):
-    problem, plan = resting_and_passing()
-    seen = {}
-
-    def no_training(make_env, make_model, **kwargs):
-        seen["env"] = make_env()
-        raise RuntimeError("stop here")
-
-    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
-    with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(
-            problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0),
-            margin=1, resting_area_growth=growth,
-        )  # fmt: skip
-    area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=margin, max_conflict_steps=4)
-    assert seen["env"].grid.shape == area.shape
-    # only the area with the loop rewards robot 1 for staying
-    leave = seen["env"].leave_goal_rewards
-    assert (None if leave is None else leave.tolist()) == ([-3.0, 0.0] if margin == 2 else None)
-
-
-def test_a_negative_resting_area_growth_is_refused():
-    with pytest.raises(ValueError, match="resting_area_growth must be at least 0, got -1"):
-        check_joint_settings(resting_area_growth=-1)

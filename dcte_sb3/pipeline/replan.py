@@ -26,7 +26,7 @@ from __future__ import annotations
 import functools
 import time
 import zlib
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -212,7 +212,6 @@ def check_joint_settings(
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
-    resting_area_growth: int = 0,
     **_other: Any,
 ) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
@@ -229,8 +228,6 @@ def check_joint_settings(
     if rested_leave_reward > 0:
         # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
         raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
-    if resting_area_growth < 0:
-        raise ValueError(f"resting_area_growth must be at least 0, got {resting_area_growth}")
 
 
 def replan_jointly(
@@ -252,7 +249,6 @@ def replan_jointly(
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
-    resting_area_growth: int = 2,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -289,12 +285,6 @@ def replan_jointly(
         undecided). Judged by the whole plan, such a step costs every step of the rest; without
         the reward the learner, rewarded for finishing early and not per step, keeps moving the
         resting robot aside rather than taking another robot around it.
-    :param resting_area_growth: where the first area's cheapest plan moves a robot that rests on
-        its goal (``resting_robots_stay`` false), the margins up to this many beyond ``margin``
-        searched for an area whose cheapest plan keeps it there (a detour the small area cuts
-        off); the attempts start from the first such margin (0: never; needs ``search_areas``).
-        A larger area holds every plan of a smaller one, so its cheapest plan is no dearer in
-        the whole plan; it is a larger learning problem, with the budget that goes with it.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
 
@@ -307,7 +297,6 @@ def replan_jointly(
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
         rested_leave_reward=rested_leave_reward,
-        resting_area_growth=resting_area_growth,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -317,14 +306,6 @@ def replan_jointly(
         details["unconfirmed"] = [robot + 1 for robot in partners]
     env_steps = 0
     leave_reward_learned_nothing = False
-    if search_areas and resting_area_growth:
-        searched = functools.partial(
-            _searched_area, problem, plan, cluster, conflicts, max_conflict_steps, options, confirmed_paths_as,
-            safety_margin, partners,
-        )  # fmt: skip
-        margin, tried = margin_keeping_resting_robots(searched, margin, resting_area_growth)
-        if tried:
-            details["resting_robots_areas"] = tried
     for attempt in range(max_attempts):
         area = collision_area(
             problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth, max_conflict_steps
@@ -402,63 +383,6 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
-
-
-def _searched_area(
-    problem: PlanningProblem,
-    plan: Plan,
-    cluster: Sequence[int],
-    conflicts: Sequence[Conflict],
-    max_conflict_steps: int | None,
-    options: dict[str, Any],
-    confirmed_paths_as: ConfirmedAs,
-    safety_margin: int,
-    partners: Sequence[int],
-    margin: int,
-) -> dict[str, Any]:
-    """The search's record (:func:`_search_area`) of the area at ``margin``, with ``margin``
-    and ``rested``; ``{"margin": margin}`` alone where the area has no joint env."""
-    area = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
-    record: dict[str, Any] = {"margin": margin}
-    try:
-        env = window_env(problem, plan, area, options, confirmed_paths_as, safety_margin, partners)
-    except ValueError:
-        return record
-    rested = rested_on_goal(plan, area)
-    record["rested"] = list(rested)
-    _search_area(env, record, int(env.shortest_distances.sum()), rested)
-    return record
-
-
-def margin_keeping_resting_robots(
-    searched: Callable[[int], dict[str, Any]], margin: int, growth: int
-) -> tuple[int, list[dict[str, Any]]]:
-    """The margin stage 3's attempts start from, and what was searched for it.
-
-    ``margin`` itself unless its area has a joint plan whose cheapest moves a robot resting on
-    its goal (``resting_robots_stay`` false in ``searched(margin)``); then the first of the next
-    ``growth`` margins whose cheapest plan keeps the resting robots there. The search stops,
-    keeping ``margin``, at an area without a joint env or joint plan, a search too large to
-    decide, or one where no robot rests any more (its window starts before the robot arrives).
-    """
-    first = searched(margin)
-    if first.get("resting_robots_stay") is not False:
-        return margin, []
-    tried = [_margin_summary(first)]
-    for larger in range(margin + 1, margin + growth + 1):
-        record = searched(larger)
-        tried.append(_margin_summary(record))
-        stay = record.get("resting_robots_stay")
-        if stay is True:
-            return larger, tried
-        if stay is None:
-            break
-    return margin, tried
-
-
-def _margin_summary(record: dict[str, Any]) -> dict[str, Any]:
-    keys = ("margin", "fewest_steps", "lowest_cost", "resting_robots_stay", "search")
-    return {key: record[key] for key in keys if key in record}
 
 
 def rested_on_goal(plan: Plan, area: CollisionArea) -> tuple[int, ...]:

@@ -40,11 +40,5 @@ patience_above_lowest: 4
 # paths in maze-32-32-2 plans at 16 robots, and 92 with this (benchmarks/). -1 was too weak on a
 # unit window (0 of 3 seeds took the other robot around), -3 took 3 of 3.
 rested_leave_reward: -3.0
-# Where the area's cheapest plan moves such a resting robot anyway (resting_robots_stay false),
-# the margins up to this many beyond `margin` searched for an area whose cheapest plan keeps it
-# on its goal (a detour the small area cuts off); attempts start there. In room-32-32-4 ladders
-# at 32 robots, 620 of the 869 steps above the lower bound were robots stepping off their goals,
-# mostly in 48 such areas (benchmarks/). 0: never.
-resting_area_growth: 2
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
