@@ -54,6 +54,8 @@ VARIANTS = {
     "gamma 0.99": {"joint_model": {"gamma": 0.99}},
     "3-step returns": {"joint_model": {"n_steps": 3}},
     "budget x2": {"budget_factor": 2},
+    "exploration 0.15": {"joint_model": {"exploration_fraction": 0.15}},
+    "exploration 0.2": {"joint_model": {"exploration_fraction": 0.2}},
     # the same exploration steps as the preset's budget: 0.3 of 30,000
     "budget x2, exploration 0.15": {"budget_factor": 2, "joint_model": {"exploration_fraction": 0.15}},
 }
