@@ -46,10 +46,7 @@ joint_env:                       # stage 3's joint env, over env above
   park_at_goal: false            # a robot parked on its goal may step aside to let another pass
 joint_model:                     # stage 3's model, over model above
   policy: MlpPolicy              # the window observation is a vector, not cell indices
-  # 0.15 of the budget: on the windows runs meet, 21 % fewer steps to a plan than 0.3, and in
-  # room-32-32-4 at 32 robots 16 % fewer env steps in all at the same sums of costs (benchmarks/).
-  # The rare long windows learn less often with it (they want the longer exploration).
-  exploration_fraction: 0.15
+  exploration_fraction: 0.3      # as measured for stage 3 (benchmarks/stage3_windows.py)
   target_update_interval: 200    # as measured for stage 3
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
