@@ -145,6 +145,8 @@ def main() -> None:
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
     print("|---|---|" + "---|" * len(args.variants))
     for name, problem, plan, group, margin in cases:
+        conflicts = detect_conflicts(plan)
+        window = WINDOW | {"margin": margin}
         cells = []
         for variant in args.variants:
             agent = load_group_config("agent", args.agent)
@@ -156,8 +158,7 @@ def main() -> None:
             solved = []
             for seed in range(args.seeds):
                 context = RunContext(agent=agent, seed=seed)
-                window = WINDOW | {"margin": margin}
-                replan = replan_jointly(problem, plan, group, detect_conflicts(plan), context, max_attempts=1, **window)
+                replan = replan_jointly(problem, plan, group, conflicts, context, max_attempts=1, **window)
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""

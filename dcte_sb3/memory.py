@@ -36,18 +36,21 @@ def proportional_set_size_kb(pid: int) -> int:
     """``pid``'s PSS in kB (its resident size where the kernel has no ``smaps_rollup``; 0 once
     it has ended)."""
     try:
-        for line in (PROC / str(pid) / "smaps_rollup").read_text().splitlines():
-            if line.startswith("Pss:"):
-                return int(line.split()[1])
+        rollup = (PROC / str(pid) / "smaps_rollup").read_text()
     except FileNotFoundError:
-        try:
-            resident_pages = int((PROC / str(pid) / "statm").read_text().split()[1])
-        except (OSError, IndexError, ValueError):
-            return 0
-        return resident_pages * os.sysconf("SC_PAGE_SIZE") // 1024
-    except (OSError, ValueError):
+        return _resident_kb(pid)
+    except OSError:
         return 0
-    return 0
+    pss = next((line.split()[1] for line in rollup.splitlines() if line.startswith("Pss:")), "0")
+    return int(pss)
+
+
+def _resident_kb(pid: int) -> int:
+    try:
+        resident_pages = int((PROC / str(pid) / "statm").read_text().split()[1])
+    except (OSError, IndexError, ValueError):
+        return 0
+    return resident_pages * os.sysconf("SC_PAGE_SIZE") // 1024
 
 
 def tree_memory_mb(root: int | None = None) -> float:
