@@ -36,6 +36,35 @@ def test_paper3_individual_paths_conflict_only_between_robots_1_and_3(paper3):
     assert conflicts[0].kind == "vertex" and conflicts[0].cells == ((4, 4),) and conflicts[0].t == 4
 
 
+class RecordingWorkers:
+    """Workers that record the order jobs are handed over in and train none of them."""
+
+    runs_in_process = True
+
+    def __init__(self):
+        self.order = []
+
+    def run(self, function, jobs, finished, output_dir=None):
+        for job in jobs:
+            self.order.append(job.robot)
+            finished(job, (job.robot, None, 0, 0.0))
+
+    def close(self):
+        pass
+
+
+def test_stage1_hands_the_workers_the_longest_shortest_path_first(context):
+    # shortest paths of 2, 6 and 4 steps on an open row: the longest training goes first, so
+    # that two workers end together instead of one training it alone at the end
+    scenario = make_scenario(np.zeros((3, 8), dtype=bool), [((0, 0), (0, 2)), ((1, 0), (1, 6)), ((2, 0), (2, 4))])
+    workers = RecordingWorkers()
+    learned = learn_individual_paths(
+        PlanningProblem.from_scenario(scenario), range(3), RunContext(agent=context.agent, workers=workers)
+    )
+    assert workers.order == [1, 2, 0]
+    assert not learned.report.success and list(learned.report.details["robots"]) == ["1", "2", "3"]
+
+
 def test_collision_area_covers_the_conflict_and_both_segments(paper3):
     problem, plan = astar_plan(paper3)
     area = collision_area(problem, plan, (0, 2), detect_conflicts(plan), margin=2)
