@@ -15,7 +15,8 @@ first solved by an exhaustive search over joint states, with the reservations, w
 has a joint plan and how short it can be. Then each variant of the agent preset (``--agent``,
 default tuned) trains ``replan_jointly`` once per seed (one attempt, the given budget for a pair
 in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many seeds found a
-joint plan and their median steps to it.
+joint plan, their median steps to it and the seconds of all the variant's trainings on the window
+(one torch thread; run nothing beside it when the seconds matter).
 """
 
 from __future__ import annotations
@@ -58,6 +59,9 @@ VARIANTS = {
     "exploration 0.2": {"joint_model": {"exploration_fraction": 0.2}},
     # the same exploration steps as the preset's budget: 0.3 of 30,000
     "budget x2, exploration 0.15": {"budget_factor": 2, "joint_model": {"exploration_fraction": 0.15}},
+    # the preset's transitions per update in fewer, larger batches: less of torch's per-call cost
+    "4 gradient steps of 64": {"joint_model": {"gradient_steps": 4, "batch_size": 64}},
+    "2 gradient steps of 128": {"joint_model": {"gradient_steps": 2, "batch_size": 128}},
 }
 
 
@@ -156,13 +160,14 @@ def main() -> None:
                 for key, value in values.items():
                     agent[section][key] = value
             solved = []
+            began = time.perf_counter()
             for seed in range(args.seeds):
                 context = RunContext(agent=agent, seed=seed)
                 replan = replan_jointly(problem, plan, group, conflicts, context, max_attempts=1, **window)
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""
-            cells.append(f"{len(solved)}/{args.seeds}{steps}")
+            cells.append(f"{len(solved)}/{args.seeds}{steps}, {time.perf_counter() - began:.1f} s")
         shortest = shortest_joint_plan(problem, plan, group, margin)
         print(f"| {name} | {shortest if shortest is not None else 'none'} | {' | '.join(cells)} |", flush=True)
 
