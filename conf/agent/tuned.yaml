@@ -7,7 +7,11 @@ model:
   # room-64-64-8, the same network and values (dcte_sb3/rl/embedding.py, benchmarks/)
   policy: EmbeddingMlpPolicy
   learning_rate: 0.001           # paper 0.01: with Adam and 64 units, 0.01 oscillates
-  gamma: 0.9                     # as the paper: 0.99 was no better with progress shaping
+  # paper 0.9: with progress shaping every step's reward already points along a shortest path,
+  # and with 0.9 the greedy path grew about one cell per target update (presumably while the
+  # values of looping at its end fall); 0.7 took 19 % fewer env steps to stage 1's paths
+  # on maze-32-32-2 and 22 % on room-64-64-8, the same costs (benchmarks/). 0.99 was no better.
+  gamma: 0.7
   exploration_initial_eps: 1.0   # paper constant 0.1: start fully random, anneal over 10 %
   exploration_final_eps: 0.05
   # of the budget: with progress shaping the greedy policy already heads for the goal, and a
@@ -46,6 +50,7 @@ joint_env:                       # stage 3's joint env, over env above
   park_at_goal: false            # a robot parked on its goal may step aside to let another pass
 joint_model:                     # stage 3's model, over model above
   policy: MlpPolicy              # the window observation is a vector, not cell indices
+  gamma: 0.9                     # as the paper: stage 3's windows were measured with it
   exploration_fraction: 0.3      # as measured for stage 3 (benchmarks/stage3_windows.py)
   target_update_interval: 200    # as measured for stage 3
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions

@@ -13,7 +13,8 @@ env:
   window_radius: 2
 model:                     # over the agent's model
   policy: MultiInputPolicy
-  exploration_fraction: 0.3  # the value its 65 of 100 goals were measured with
+  gamma: 0.9                 # the values its 65 of 100 goals were measured with
+  exploration_fraction: 0.3
   buffer_size: 100000
   batch_size: 64
   learning_starts: 1000
