@@ -53,6 +53,7 @@ VARIANTS = {
     # per-robot utilities plus pairwise terms, summed into the joint values (dcte_sb3.rl.factored)
     "factored": {"joint_model": {"policy": "FactoredMlpPolicy"}},
     "gamma 0.99": {"joint_model": {"gamma": 0.99}},
+    "gamma 0.7": {"joint_model": {"gamma": 0.7}},
     "3-step returns": {"joint_model": {"n_steps": 3}},
     "budget x2": {"budget_factor": 2},
     "exploration 0.15": {"joint_model": {"exploration_fraction": 0.15}},

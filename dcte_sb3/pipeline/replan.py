@@ -243,7 +243,7 @@ def replan_jointly(
     seeds_per_area: int = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
-    give_up_steps: int | None = None,
+    give_up_steps: int | None = 16000,
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
     drop_needless_waits: bool = True,

@@ -12,9 +12,11 @@ seeds_per_area: 1
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 # Env steps per robot beyond the first after which an attempt without one solved rollout ends
-# and the next attempt starts; null trains each attempt's whole budget (it grows with the area).
-# Solved attempts in the stored MovingAI runs stopped at a median of 6,400 steps, 98 % by 14,000.
-give_up_steps: null
+# and the next attempt, on a larger area, starts (null: each attempt trains its whole budget).
+# Of 1,318 solved attempts in 23 stored MovingAI runs 9 first solved past 16,000 steps, while the
+# 15 that failed trained 38,000 each; on maze-32-32-2 at 32 robots 16,000 solved 3 of 5 runs
+# within 180 s against 2 (benchmarks/).
+give_up_steps: 16000
 # A window takes a group's conflicts up to this many steps after its first; later ones are the
 # next round's (null: all). Two robots on one route in step conflict at every step of it: such
 # windows (10 to 109 steps) failed 24 of 27 attempts in the stored MovingAI runs, where windows
