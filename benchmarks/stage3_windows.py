@@ -164,7 +164,10 @@ def main() -> None:
             began = time.perf_counter()
             for seed in range(args.seeds):
                 context = RunContext(agent=agent, seed=seed)
-                replan = replan_jointly(problem, plan, group, conflicts, context, max_attempts=1, **window)
+                # the whole budget, without stage 3's give-up: the variants' learning is compared
+                replan = replan_jointly(
+                    problem, plan, group, conflicts, context, max_attempts=1, give_up_steps=None, **window
+                )
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""
