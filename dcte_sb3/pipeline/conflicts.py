@@ -104,8 +104,8 @@ def split_cluster(cluster: Sequence[int], conflicts: Sequence[Conflict], max_rob
     Conflicts are taken in time order: a conflict between two robots not yet grouped starts a
     group, one between a grouped robot and a free one adds the free robot while its group has
     room, and any other waits for a later round, when conflict detection runs again on the
-    spliced paths. Groups are disjoint, so they can replan side by side; robots outside a
-    group count as confirmed, with their current paths.
+    spliced paths. Groups are disjoint, so they can replan side by side; robots outside every
+    group keep their current paths this round.
     """
     if max_robots < 2:
         raise ValueError(f"max_robots must be at least 2 (a joint replanning needs two robots), got {max_robots}")

@@ -3,8 +3,9 @@
 1. ``plan_individually(problem, robots, context, round_name=...)`` -> :class:`IndividualPaths`
 2. :func:`detect_conflicts`, :func:`cluster_conflicts` and :func:`split_cluster` (central, not
    swappable: they are exact) into groups of at most ``max_robots`` robots
-3. ``replan(problem, plan, group, conflicts, context, round_name=...)`` -> :class:`Replan`, the
-   groups of a round side by side in the run's workers
+3. ``replan(problem, plan, group, conflicts, context, round_name=..., replanned=...)`` ->
+   :class:`Replan`, the groups of a round side by side in the run's workers (``replanned``: the
+   robots the round's other groups replan)
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
@@ -152,8 +153,18 @@ class DCTEPipeline(Pipeline):
         segments of two groups are the next round's. Finished groups are read from the run's
         cache when a resumed run has done them.
         """
+        in_groups = {robot for group in groups for robot in group}
         jobs = [
-            _GroupJob(index, self.replan, problem, plan, tuple(group), tuple(conflicts), round_name)
+            _GroupJob(
+                index,
+                self.replan,
+                problem,
+                plan,
+                tuple(group),
+                tuple(conflicts),
+                round_name,
+                tuple(sorted(in_groups - set(group))),
+            )
             for index, group in enumerate(groups)
         ]
         keys = [self._cache_key(job, context) for job in jobs]
@@ -178,7 +189,7 @@ class DCTEPipeline(Pipeline):
     def _cache_key(self, job: _GroupJob, context: RunContext) -> str:
         agent = OmegaConf.to_container(context.agent) if context.agent is not None else None
         settings = (describe_callable(self.replan), agent, context.seed)
-        digest = input_digest(job.problem.grid, job.plan.paths, job.group, *settings)
+        digest = input_digest(job.problem.grid, job.plan.paths, job.group, job.replanned, *settings)
         return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.group)}_{digest}"
 
 
@@ -191,10 +202,13 @@ class _GroupJob:
     group: tuple[int, ...]
     conflicts: tuple[Conflict, ...]
     round_name: str
+    replanned: tuple[int, ...]
 
 
 def _replan_group(context: RunContext, job: _GroupJob) -> Replan:
-    return job.replan(job.problem, job.plan, job.group, job.conflicts, context, round_name=job.round_name)
+    return job.replan(
+        job.problem, job.plan, job.group, job.conflicts, context, round_name=job.round_name, replanned=job.replanned
+    )
 
 
 def _encode_replan(replan: Replan) -> dict:

@@ -16,7 +16,8 @@ learner's. Each solved greedy plan is judged without the waits and loops it does
 training ends on a plan that stage 4 would have made as cheap as any. A robot that has rested
 on its goal before the window and steps off it arrives anew, so plans are costed with its rest
 (:func:`rested_on_goal`), and where a plan without such a step is as cheap as any, the learner
-is rewarded against it.
+is rewarded against it. The conflict partners that no other group replans in the same round
+keep their paths, so a group is held to them wherever the search finds a joint plan that is.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -26,7 +27,7 @@ from __future__ import annotations
 import functools
 import time
 import zlib
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -249,9 +250,11 @@ def replan_jointly(
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
+    confirm_idle_partners: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
+    replanned: Collection[int] | None = None,
 ) -> Replan:
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
@@ -285,8 +288,16 @@ def replan_jointly(
         undecided). Judged by the whole plan, such a step costs every step of the rest; without
         the reward the learner, rewarded for finishing early and not per step, keeps moving the
         resting robot aside rather than taking another robot around it.
+    :param confirm_idle_partners: hold the group to the current paths of its conflict partners
+        that no other group replans this round (``replanned``), as confirmed paths, on every
+        area where the search finds a joint plan with them; elsewhere, and for the partners
+        other groups replan, the partners are left out as before (:func:`confirmed_obstacles`).
+        A partner whose path stays is certain to be in conflict again with a plan that ignores
+        it. Needs ``search_areas``.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
+    :param replanned: the robots that other groups replan this round, from the pipeline
+        (``None``: not known, and no partner is held to its path).
 
     The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
@@ -304,6 +315,10 @@ def replan_jointly(
     partners = conflict_partners(cluster, conflicts)
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
+    # the partners whose paths stay this round, if they may be held to (see confirm_idle_partners)
+    idle = ()
+    if confirm_idle_partners and search_areas and replanned is not None:
+        idle = tuple(robot for robot in partners if robot not in set(replanned))
     env_steps = 0
     leave_reward_learned_nothing = False
     for attempt in range(max_attempts):
@@ -318,18 +333,24 @@ def replan_jointly(
         if any(rested):
             record["rested"] = list(rested)
         area_env = functools.partial(window_env, problem, plan, area)
-        try:
-            probe = area_env(options, confirmed_paths_as, safety_margin, partners)
-        except ValueError as error:
-            record["result"] = f"no joint env: {error}"
-            continue
-        # no joint plan costs less than the sum of the robots' own shortest paths
-        lowest_cost: int | None = int(probe.shortest_distances.sum())
-        if search_areas:
-            lowest_cost = _search_area(probe, record, lowest_cost, rested)
-            if lowest_cost is None:
-                record["result"] = "no joint plan in this area (exhaustive search): not trained"
+        held = _hold_idle_partners(area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested)
+        if held is not None:
+            probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
+            record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
+        else:
+            unconfirmed = partners
+            try:
+                probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
+            except ValueError as error:
+                record["result"] = f"no joint env: {error}"
                 continue
+            # no joint plan costs less than the sum of the robots' own shortest paths
+            lowest_cost = int(probe.shortest_distances.sum())
+            if search_areas:
+                lowest_cost = _search_area(probe, record, lowest_cost, rested)
+                if lowest_cost is None:
+                    record["result"] = "no joint plan in this area (exhaustive search): not trained"
+                    continue
         area_options = options
         # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
         # off is what the learner must do, and is not held against it; nor once an attempt with
@@ -342,7 +363,7 @@ def replan_jointly(
         ):
             area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
-        make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, partners)
+        make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
         patience = early.patience
@@ -383,6 +404,41 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+@dataclass(frozen=True)
+class _HeldArea:
+    """An area's joint env with the idle partners held to their paths, and what its search found."""
+
+    env: JointActionGridEnv
+    unconfirmed: tuple[int, ...]
+    lowest_cost: int
+    record: dict[str, Any]
+
+
+def _hold_idle_partners(
+    area_env: functools.partial,
+    options: dict[str, Any],
+    confirmed_paths_as: ConfirmedAs,
+    safety_margin: int,
+    idle: Sequence[int],
+    partners: Sequence[int],
+    rested: tuple[int, ...],
+) -> _HeldArea | None:
+    """The area with the ``idle`` partners' paths confirmed, if the search proves it holds a
+    joint plan (``None`` if there are no idle partners, or no such plan is proven)."""
+    if not idle:
+        return None
+    unconfirmed = tuple(robot for robot in partners if robot not in idle)
+    record: dict[str, Any] = {}
+    try:
+        env = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
+    except ValueError:
+        return None
+    lowest_cost = _search_area(env, record, int(env.shortest_distances.sum()), rested)
+    if record.get("lowest_cost") is None:
+        return None
+    return _HeldArea(env, unconfirmed, int(lowest_cost), record)
 
 
 def rested_on_goal(plan: Plan, area: CollisionArea) -> tuple[int, ...]:
@@ -473,9 +529,12 @@ def replan_prioritized(
     conflicts: Sequence[Conflict],
     context: RunContext,
     round_name: str = "stage3",
+    replanned: Collection[int] | None = None,
 ) -> Replan:
     """Prioritized planning: the cluster's robots, in order, take the least-arrival-time path by
-    space-time A* around every path already fixed (the other robots' and the earlier ones')."""
+    space-time A* around every path already fixed (the other robots' and the earlier ones').
+    Every other robot's path is fixed, whether another group replans it or not (``replanned``
+    is accepted for the stage-3 interface and not needed)."""
     start = time.perf_counter()
     area = collision_area(problem, plan, cluster, conflicts, margin=0)
     fixed = [plan.paths[robot] for robot in range(plan.n_robots) if robot not in cluster]
