@@ -178,6 +178,22 @@ def test_a_cluster_replans_around_another_cluster_still_in_conflict():
     assert result.success, result.failure
 
 
+def test_each_group_is_told_which_robots_the_rounds_other_groups_replan():
+    scenario = make_scenario(
+        np.zeros((7, 7), dtype=bool),
+        [((0, 1), (2, 1)), ((1, 0), (1, 2)), ((4, 5), (6, 5)), ((5, 4), (5, 6))],
+    )
+    told = {}
+
+    def recording(problem, plan, group, conflicts, context, round_name, replanned):
+        told[tuple(group)] = replanned
+        return replan_prioritized(problem, plan, group, conflicts, context, round_name, replanned)
+
+    result = DCTEPipeline(astar_individual_paths, recording).run(scenario, RunContext(agent=None))
+    assert result.success, result.failure
+    assert told == {(0, 1): (2, 3), (2, 3): (0, 1)}
+
+
 def test_contacts_before_a_stage6_interruption_fail_the_run():
     """A physical executor reports contacts in the segment that ends at an interruption; the
     grid validator cannot see them, so the pipeline must count every segment's contacts."""

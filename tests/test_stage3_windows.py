@@ -134,6 +134,77 @@ def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
     assert solution is not None and len(solution) == 5
 
 
+def with_partner(partner):
+    """The corridor with robot 3 on ``partner`` instead."""
+    plan = Plan((PARKED, EAST, partner))
+    problem = PlanningProblem(GRID, (PARKED[0], EAST[0], partner[0]), (PARKED[-1], EAST[-1], partner[-1]))
+    return problem, plan
+
+
+# Robot 3 comes down from above (1, 5) at t = 3, steps east, and swaps with robot 2 on its way
+# back at t = 6, after the pair's window: the pair's plans that keep clear of it in the window
+# take no more joint steps than those that do not.
+PASSING = ((0, 5), (0, 5), (0, 5), (1, 5), (1, 6), (1, 6), (1, 5), (0, 5))
+# Robot 3 crosses later, through (1, 5) at t = 5, where robot 2 then is: keeping clear of it
+# takes a joint step more (5 against 4).
+LATE = ((0, 5),) * 5 + ((1, 5), (2, 5))
+
+
+def stop_before_training(monkeypatch):
+    """``train_on_grid`` replaced: what it was given, and an error that ends the replanning."""
+    seen = {}
+
+    def no_training(make_env, make_model, **kwargs):
+        seen["env"] = make_env()
+        seen.update(kwargs)
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    return seen
+
+
+@pytest.mark.parametrize(
+    "partner, replanned, confirm, held",
+    [
+        (PASSING, (), True, True),
+        (PASSING, (2,), True, False),
+        (PASSING, None, True, False),
+        (PASSING, (), False, False),
+        (LATE, (), True, False),
+    ],
+    ids=["idle", "replanned-elsewhere", "not-known", "switched-off", "idle-but-a-longer-plan"],
+)
+def test_a_group_is_held_to_the_path_of_a_partner_no_other_group_replans(
+    monkeypatch, partner, replanned, confirm, held
+):
+    problem, plan = with_partner(partner)
+    conflicts = detect_conflicts(plan)
+    assert [c.robots for c in conflicts] == [(0, 1), (1, 2)]  # robot 3 is robot 2's partner only
+    seen = stop_before_training(monkeypatch)
+    context = RunContext(agent=agent(), seed=0)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(problem, plan, (0, 1), conflicts, context, replanned=replanned, confirm_idle_partners=confirm)
+    reservations = seen["env"].reservations
+    assert (reservations is not None and bool((reservations.holder >= 0).any())) == held
+    assert shortest_solution(seen["env"]) is not None and len(shortest_solution(seen["env"])) == 4
+
+
+def test_a_partner_that_leaves_no_joint_plan_is_left_out_though_no_other_group_replans_it(monkeypatch):
+    """The warehouse pair of the test above with every partner idle: held to their paths its
+    first area has no joint plan, so they are left out there, as before."""
+    from dcte_sb3.world import load_scenario
+
+    paths = json.loads((Path(__file__).parent / "data" / "warehouse_stage1_paths.json").read_text())
+    plan = Plan.from_lists(paths)
+    problem = PlanningProblem.from_scenario(load_scenario("warehouse"))
+    seen = stop_before_training(monkeypatch)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(problem, plan, (6, 7), detect_conflicts(plan), RunContext(agent=agent(), seed=0), replanned=())
+    assert seen["tb_log_name"].endswith("attempt1")  # trained on the first area, not a larger one
+    solution = shortest_solution(seen["env"])
+    assert solution is not None and len(solution) == 5
+
+
 # Two robots enter a one-cell corridor from above and below at t = 1 and run it east in step, to
 # goals one cell apart: a vertex conflict at every step from 1 to 13.
 LANE_ROWS = [".@@@@@@@@@@@@@", "..............", ".@@@@@@@@@@@@@"]

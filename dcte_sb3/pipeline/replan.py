@@ -17,7 +17,8 @@ training ends on a plan that stage 4 would have made as cheap as any. A robot th
 on its goal before the window and steps off it arrives anew, so plans are costed with its rest
 (:func:`rested_on_goal`), and where a plan without such a step is as cheap as any, the learner
 is rewarded against it. The conflict partners that no other group replans in the same round
-keep their paths, so a group is held to them wherever the search finds a joint plan that is.
+keep their paths, so a group is held to them wherever the search finds a joint plan that is, in
+as few joint steps as without them.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -290,10 +291,10 @@ def replan_jointly(
         resting robot aside rather than taking another robot around it.
     :param confirm_idle_partners: hold the group to the current paths of its conflict partners
         that no other group replans this round (``replanned``), as confirmed paths, on every
-        area where the search finds a joint plan with them; elsewhere, and for the partners
-        other groups replan, the partners are left out as before (:func:`confirmed_obstacles`).
-        A partner whose path stays is certain to be in conflict again with a plan that ignores
-        it. Needs ``search_areas``.
+        area where the search finds a joint plan with them in as few joint steps as without
+        them; elsewhere, and for the partners other groups replan, the partners are left out as
+        before (:func:`confirmed_obstacles`). A partner whose path stays is certain to be in
+        conflict again with a plan that ignores it. Needs ``search_areas``.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param replanned: the robots that other groups replan this round, from the pipeline
@@ -333,24 +334,25 @@ def replan_jointly(
         if any(rested):
             record["rested"] = list(rested)
         area_env = functools.partial(window_env, problem, plan, area)
-        held = _hold_idle_partners(area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested)
+        unconfirmed = partners
+        try:
+            probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
+        except ValueError as error:
+            record["result"] = f"no joint env: {error}"
+            continue
+        # no joint plan costs less than the sum of the robots' own shortest paths
+        lowest_cost = int(probe.shortest_distances.sum())
+        if search_areas:
+            lowest_cost = _search_area(probe, record, lowest_cost, rested)
+            if lowest_cost is None:
+                record["result"] = "no joint plan in this area (exhaustive search): not trained"
+                continue
+        held = _hold_idle_partners(
+            area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested, record.get("fewest_steps")
+        )
         if held is not None:
             probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
             record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
-        else:
-            unconfirmed = partners
-            try:
-                probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
-            except ValueError as error:
-                record["result"] = f"no joint env: {error}"
-                continue
-            # no joint plan costs less than the sum of the robots' own shortest paths
-            lowest_cost = int(probe.shortest_distances.sum())
-            if search_areas:
-                lowest_cost = _search_area(probe, record, lowest_cost, rested)
-                if lowest_cost is None:
-                    record["result"] = "no joint plan in this area (exhaustive search): not trained"
-                    continue
         area_options = options
         # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
         # off is what the learner must do, and is not held against it; nor once an attempt with
@@ -424,10 +426,13 @@ def _hold_idle_partners(
     idle: Sequence[int],
     partners: Sequence[int],
     rested: tuple[int, ...],
+    fewest_steps: int | None,
 ) -> _HeldArea | None:
     """The area with the ``idle`` partners' paths confirmed, if the search proves it holds a
-    joint plan (``None`` if there are no idle partners, or no such plan is proven)."""
-    if not idle:
+    joint plan in ``fewest_steps`` (the area's without them); ``None`` if there are no idle
+    partners, or no such plan. A longer plan is a harder learning problem: the attempts on
+    maze-32-32-2 that held to them whatever their length gave up more often (benchmarks/)."""
+    if not idle or fewest_steps is None:
         return None
     unconfirmed = tuple(robot for robot in partners if robot not in idle)
     record: dict[str, Any] = {}
@@ -436,7 +441,7 @@ def _hold_idle_partners(
     except ValueError:
         return None
     lowest_cost = _search_area(env, record, int(env.shortest_distances.sum()), rested)
-    if record.get("lowest_cost") is None:
+    if record.get("lowest_cost") is None or record["fewest_steps"] > fewest_steps:
         return None
     return _HeldArea(env, unconfirmed, int(lowest_cost), record)
 

@@ -43,8 +43,9 @@ patience_above_lowest: 4
 # unit window (0 of 3 seeds took the other robot around), -3 took 3 of 3.
 rested_leave_reward: -3.0
 # Hold a group to the paths of its conflict partners that no other group replans this round
-# wherever the area search finds a joint plan that is (false: every partner is left out of the
-# reservations). Such a partner keeps its path, and a plan that ignores it is in conflict again.
+# wherever the area search finds a joint plan that is, in as few joint steps as without them
+# (false: every partner is left out of the reservations). Such a partner keeps its path, and a
+# plan that ignores it is in conflict again.
 confirm_idle_partners: true
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
