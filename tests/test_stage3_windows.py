@@ -199,7 +199,15 @@ def test_a_partner_that_leaves_no_joint_plan_is_left_out_though_no_other_group_r
     problem = PlanningProblem.from_scenario(load_scenario("warehouse"))
     seen = stop_before_training(monkeypatch)
     with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(problem, plan, (6, 7), detect_conflicts(plan), RunContext(agent=agent(), seed=0), replanned=())
+        replan_jointly(
+            problem,
+            plan,
+            (6, 7),
+            detect_conflicts(plan),
+            RunContext(agent=agent(), seed=0),
+            replanned=(),
+            confirm_idle_partners=True,
+        )
     assert seen["tb_log_name"].endswith("attempt1")  # trained on the first area, not a larger one
     solution = shortest_solution(seen["env"])
     assert solution is not None and len(solution) == 5

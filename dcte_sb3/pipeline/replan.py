@@ -17,8 +17,8 @@ training ends on a plan that stage 4 would have made as cheap as any. A robot th
 on its goal before the window and steps off it arrives anew, so plans are costed with its rest
 (:func:`rested_on_goal`), and where a plan without such a step is as cheap as any, the learner
 is rewarded against it. The conflict partners that no other group replans in the same round
-keep their paths, so a group is held to them wherever the search finds a joint plan that is, in
-as few joint steps as without them.
+keep their paths; with ``confirm_idle_partners`` a group is held to them wherever the search
+finds a joint plan that is, in as few joint steps as without them.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -251,7 +251,7 @@ def replan_jointly(
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
-    confirm_idle_partners: bool = True,
+    confirm_idle_partners: bool = False,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -294,7 +294,9 @@ def replan_jointly(
         area where the search finds a joint plan with them in as few joint steps as without
         them; elsewhere, and for the partners other groups replan, the partners are left out as
         before (:func:`confirmed_obstacles`). A partner whose path stays is certain to be in
-        conflict again with a plan that ignores it. Needs ``search_areas``.
+        conflict again with a plan that ignores it, yet on MovingAI runs with 32 robots the
+        held areas gave up more often and whole runs did no better (benchmarks/), so it is
+        off by default (``False``: every partner is left out). Needs ``search_areas``.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param replanned: the robots that other groups replan this round, from the pipeline

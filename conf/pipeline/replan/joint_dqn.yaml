@@ -45,7 +45,8 @@ rested_leave_reward: -3.0
 # Hold a group to the paths of its conflict partners that no other group replans this round
 # wherever the area search finds a joint plan that is, in as few joint steps as without them
 # (false: every partner is left out of the reservations). Such a partner keeps its path, and a
-# plan that ignores it is in conflict again.
-confirm_idle_partners: true
+# plan that ignores it is in conflict again; but on maze-32-32-2 and room-32-32-4 at 32 robots
+# the held areas gave up more often and whole runs solved no more (benchmarks/).
+confirm_idle_partners: false
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
