@@ -252,6 +252,7 @@ def replan_jointly(
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
     confirm_idle_partners: bool = False,
+    initial_exploration_per_step: float | None = None,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -297,6 +298,11 @@ def replan_jointly(
         conflict again with a plan that ignores it, yet on MovingAI runs with 32 robots the
         held areas gave up more often and whole runs did no better (benchmarks/), so it is
         off by default (``False``: every partner is left out). Needs ``search_areas``.
+    :param initial_exploration_per_step: an attempt's initial exploration rate per joint step
+        of its area's shortest plan (the search's ``fewest_steps``), at most the agent's; the
+        agent's where the search is off or undecided, and where the learner is rewarded against
+        stepping off a rested goal (a detour to find). ``None``: the agent's everywhere. The
+        common short windows learned their plans while the exploration was still mostly random.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param replanned: the robots that other groups replan this round, from the pipeline
@@ -368,6 +374,12 @@ def replan_jointly(
             area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
+        make_model = model_factory(agent)
+        fewest_steps = record.get("fewest_steps")
+        if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
+            eps = min(float(agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
+            record["exploration_initial_eps"] = round(eps, 4)
+            make_model = functools.partial(make_model, exploration_initial_eps=eps)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
         early = agent.early_stopping
         patience = early.patience
@@ -375,7 +387,7 @@ def replan_jointly(
             patience = max(int(patience), int(patience_above_lowest))
         result = train_on_grid(
             make_env,
-            model_factory(agent),
+            make_model,
             total_timesteps=joint_budget(int(agent.joint_timesteps), area),
             n_envs=int(agent.n_envs),
             # its own seed per round, cluster and attempt: a retry is a new draw

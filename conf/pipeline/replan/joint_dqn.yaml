@@ -48,5 +48,9 @@ rested_leave_reward: -3.0
 # plan that ignores it is in conflict again; but on maze-32-32-2 and room-32-32-4 at 32 robots
 # the held areas gave up more often and whole runs solved no more (benchmarks/).
 confirm_idle_partners: false
+# An attempt's initial exploration rate per joint step of its area's shortest plan (the area
+# search's fewest_steps), at most the agent's (null: the agent's). Not on areas where the learner
+# is rewarded against stepping off a rested goal: there it must find a detour.
+initial_exploration_per_step: null
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
