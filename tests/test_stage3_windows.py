@@ -464,6 +464,32 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
     assert search["resting_robots_stay"] is stays
 
 
+@pytest.mark.parametrize(
+    "case, per_step, initial",
+    [(corridor, None, 1.0), (corridor, 0.1, 0.4), (corridor, 0.5, 1.0), (resting_and_passing, 0.1, 1.0)],
+    ids=["the agent's", "0.1 per step of 4", "at most the agent's", "a detour around a resting robot"],
+)
+def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(monkeypatch, case, per_step, initial):
+    problem, plan = case()
+    seen = {}
+
+    def build_only(make_env, make_model, **kwargs):
+        seen["model"] = make_model(env=make_env())
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(replan_module, "train_on_grid", build_only)
+    with pytest.raises(RuntimeError, match="stop here"):
+        replan_jointly(
+            problem,
+            plan,
+            (0, 1),
+            detect_conflicts(plan),
+            RunContext(agent=agent(), seed=0),
+            initial_exploration_per_step=per_step,
+        )
+    assert seen["model"].exploration_initial_eps == pytest.approx(initial)
+
+
 def replan_area(problem, plan):
     return collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
 

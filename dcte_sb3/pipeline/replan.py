@@ -252,7 +252,7 @@ def replan_jointly(
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
     confirm_idle_partners: bool = False,
-    initial_exploration_per_step: float | None = None,
+    initial_exploration_per_step: float | None = 0.1,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     round_name: str = "stage3",
@@ -302,7 +302,9 @@ def replan_jointly(
         of its area's shortest plan (the search's ``fewest_steps``), at most the agent's; the
         agent's where the search is off or undecided, and where the learner is rewarded against
         stepping off a rested goal (a detour to find). ``None``: the agent's everywhere. The
-        common short windows learned their plans while the exploration was still mostly random.
+        common short windows learned their plans while the exploration was still mostly random:
+        with 0.1 (0.4 for a 4-step plan, the agent's 1.0 from 10 steps) stage 3 took a third
+        fewer env steps on room-32-32-4 at 32 robots, the same sums of costs (benchmarks/).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param replanned: the robots that other groups replan this round, from the pipeline

@@ -49,8 +49,12 @@ rested_leave_reward: -3.0
 # the held areas gave up more often and whole runs solved no more (benchmarks/).
 confirm_idle_partners: false
 # An attempt's initial exploration rate per joint step of its area's shortest plan (the area
-# search's fewest_steps), at most the agent's (null: the agent's). Not on areas where the learner
-# is rewarded against stepping off a rested goal: there it must find a detour.
-initial_exploration_per_step: null
+# search's fewest_steps), at most the agent's (null: the agent's): 0.4 for a 4-step plan, the
+# agent's 1.0 from 10 steps. The common short windows learned their plans while exploring mostly
+# at random; with 0.1 stage 3 took 36 % fewer env steps on room-32-32-4 at 32 robots, the same
+# sums of costs, and the long windows, which want the random steps, keep them (benchmarks/).
+# Not on areas where the learner is rewarded against stepping off a rested goal: there it must
+# find a detour, which it found less often exploring less.
+initial_exploration_per_step: 0.1
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
