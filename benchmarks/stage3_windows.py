@@ -63,6 +63,12 @@ VARIANTS = {
     # the preset's transitions per update in fewer, larger batches: less of torch's per-call cost
     "4 gradient steps of 64": {"joint_model": {"gradient_steps": 4, "batch_size": 64}},
     "2 gradient steps of 128": {"joint_model": {"gradient_steps": 2, "batch_size": 128}},
+    # more updates per transition, or larger ones: the common windows' steps to a plan
+    "16 gradient steps": {"joint_model": {"gradient_steps": 16}},
+    "learning rate 0.002": {"joint_model": {"learning_rate": 0.002}},
+    # exploration from a lower start (the preset: 1.0, annealed to 0.05 over 0.3 of the budget)
+    "initial exploration 0.5": {"joint_model": {"exploration_initial_eps": 0.5}},
+    "initial exploration 0.3": {"joint_model": {"exploration_initial_eps": 0.3}},
 }
 
 
