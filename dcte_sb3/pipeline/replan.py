@@ -327,9 +327,10 @@ def replan_jointly(
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
     # the partners whose paths stay this round, if they may be held to (see confirm_idle_partners)
-    idle = ()
+    idle: tuple[int, ...] = ()
     if confirm_idle_partners and search_areas and replanned is not None:
-        idle = tuple(robot for robot in partners if robot not in set(replanned))
+        busy = set(replanned)
+        idle = tuple(robot for robot in partners if robot not in busy)
     env_steps = 0
     leave_reward_learned_nothing = False
     for attempt in range(max_attempts):
@@ -446,8 +447,8 @@ def _hold_idle_partners(
 ) -> _HeldArea | None:
     """The area with the ``idle`` partners' paths confirmed, if the search proves it holds a
     joint plan in ``fewest_steps`` (the area's without them); ``None`` if there are no idle
-    partners, or no such plan. A longer plan is a harder learning problem: the attempts on
-    maze-32-32-2 that held to them whatever their length gave up more often (benchmarks/)."""
+    partners, or no such plan. A longer plan is a harder learning problem: on room-32-32-4 at
+    32 robots, held to them whatever the plan's length, 35 attempts gave up against 6 (benchmarks/)."""
     if not idle or fewest_steps is None:
         return None
     unconfirmed = tuple(robot for robot in partners if robot not in idle)
