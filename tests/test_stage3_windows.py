@@ -144,10 +144,10 @@ def with_partner(partner):
 # Robot 3 comes down from above (1, 5) at t = 3, steps east, and swaps with robot 2 on its way
 # back at t = 6, after the pair's window: the pair's plans that keep clear of it in the window
 # take no more joint steps than those that do not.
-PASSING = ((0, 5), (0, 5), (0, 5), (1, 5), (1, 6), (1, 6), (1, 5), (0, 5))
+PARTNER_PASSING = ((0, 5), (0, 5), (0, 5), (1, 5), (1, 6), (1, 6), (1, 5), (0, 5))
 # Robot 3 crosses later, through (1, 5) at t = 5, where robot 2 then is: keeping clear of it
 # takes a joint step more (5 against 4).
-LATE = ((0, 5),) * 5 + ((1, 5), (2, 5))
+PARTNER_LATE = ((0, 5),) * 5 + ((1, 5), (2, 5))
 
 
 def stop_before_training(monkeypatch):
@@ -166,11 +166,11 @@ def stop_before_training(monkeypatch):
 @pytest.mark.parametrize(
     "partner, replanned, confirm, held",
     [
-        (PASSING, (), True, True),
-        (PASSING, (2,), True, False),
-        (PASSING, None, True, False),
-        (PASSING, (), False, False),
-        (LATE, (), True, False),
+        (PARTNER_PASSING, (), True, True),
+        (PARTNER_PASSING, (2,), True, False),
+        (PARTNER_PASSING, None, True, False),
+        (PARTNER_PASSING, (), False, False),
+        (PARTNER_LATE, (), True, False),
     ],
     ids=["idle", "replanned-elsewhere", "not-known", "switched-off", "idle-but-a-longer-plan"],
 )
@@ -186,7 +186,8 @@ def test_a_group_is_held_to_the_path_of_a_partner_no_other_group_replans(
         replan_jointly(problem, plan, (0, 1), conflicts, context, replanned=replanned, confirm_idle_partners=confirm)
     reservations = seen["env"].reservations
     assert (reservations is not None and bool((reservations.holder >= 0).any())) == held
-    assert shortest_solution(seen["env"]) is not None and len(shortest_solution(seen["env"])) == 4
+    solution = shortest_solution(seen["env"])
+    assert solution is not None and len(solution) == 4
 
 
 def test_a_partner_that_leaves_no_joint_plan_is_left_out_though_no_other_group_replans_it(monkeypatch):
