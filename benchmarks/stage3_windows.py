@@ -66,7 +66,9 @@ VARIANTS = {
     # more updates per transition, or larger ones: the common windows' steps to a plan
     "16 gradient steps": {"joint_model": {"gradient_steps": 16}},
     "learning rate 0.002": {"joint_model": {"learning_rate": 0.002}},
-    # exploration from a lower start (the preset: 1.0, annealed to 0.05 over 0.3 of the budget)
+    # exploration from a lower start (the agent: 1.0, annealed to 0.05 over 0.3 of the budget);
+    # measured at 9daf745, before stage 3's initial_exploration_per_step, which now starts each
+    # attempt at the lower of the two
     "initial exploration 0.5": {"joint_model": {"exploration_initial_eps": 0.5}},
     "initial exploration 0.3": {"joint_model": {"exploration_initial_eps": 0.3}},
 }
