@@ -40,7 +40,9 @@ from dcte_sb3.pipeline.replan import collision_area, conflict_partners, replan_j
 from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.world import load_scenario, random_scenario
 
-STORED_WINDOWS = Path(__file__).parent / "windows" / "maze32_even1_32robots.json"
+STORED_WINDOWS = tuple(
+    Path(__file__).parent / "windows" / name for name in ("maze32_even1_32robots.json", "maze32_even3_32robots.json")
+)
 
 VARIANTS = {
     # the preset before the dense-cluster work: one-hot cells, parked robots frozen, 4 gradient steps
@@ -71,6 +73,11 @@ VARIANTS = {
     # attempt at the lower of the two
     "initial exploration 0.5": {"joint_model": {"exploration_initial_eps": 0.5}},
     "initial exploration 0.3": {"joint_model": {"exploration_initial_eps": 0.3}},
+    # the progress shaping (+1 a step closer to the robot's goal, -1 a step away) undiscounted, as
+    # the agent's env has it, at the learner's discount (potential-based, so it leaves the optimal
+    # plan as it is), or none: a plan that waits for the other robot is worth less while shaped
+    "no shaping": {"joint_env": {"reward_shaping": False}},
+    "shaping at gamma 0.9": {"joint_env": {"shaping_gamma": 0.9}},
 }
 
 
@@ -94,7 +101,7 @@ def first_round_groups(scenario) -> list[tuple[PlanningProblem, Plan, tuple[int,
     return [(problem, plan, group) for group in groups]
 
 
-def stored_windows(path: Path = STORED_WINDOWS) -> list[tuple[str, PlanningProblem, Plan, tuple[int, ...], int]]:
+def stored_windows(path: Path) -> list[tuple[str, PlanningProblem, Plan, tuple[int, ...], int]]:
     """The windows of ``path``: name, problem, the plan of their round, group and margin."""
     stored = json.loads(path.read_text())
     problem = PlanningProblem.from_scenario(load_scenario(stored["scenario"], num_robots=stored["num_robots"]))
@@ -152,7 +159,8 @@ def main() -> None:
                     if sum(set(c.robots) == set(g) for c in detect_conflicts(pl)) > 4
                 ]
         elif name == "maze32":
-            cases += stored_windows()
+            for path in STORED_WINDOWS:
+                cases += stored_windows(path)
         else:
             parser.error(f"unknown case {name!r}")
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
