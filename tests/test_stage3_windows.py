@@ -509,3 +509,34 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
     assert replan.segments is None
     assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
     assert [a.get("leave_goal_rewards") for a in replan.report.details["attempts"]] == [[-3.0, 0.0], None, None]
+
+
+def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(monkeypatch):
+    problem, plan = corridor()
+    trained = []
+
+    def learns_nothing(make_env, make_model, **kwargs):
+        model = make_model(env=make_env())
+        trained.append((model.gradient_steps, model.batch_size))
+        return TrainingResult(None, None, 100, None, 0.0)
+
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    replan = replan_jointly(
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        RunContext(agent=agent(), seed=0),
+        model={"batch_size": 16},
+        retry_model={"gradient_steps": 16},
+    )
+    assert replan.segments is None
+    # over the stage's own model arguments, from the attempt after the first failed training
+    assert trained == [(int(agent().joint_model.gradient_steps), 16), (16, 16), (16, 16)]
+    retried = {"gradient_steps": 16}
+    assert [a.get("retry_model") for a in replan.report.details["attempts"]] == [None, retried, retried]
+
+
+def test_a_retry_model_that_is_not_a_mapping_is_refused():
+    with pytest.raises(ValueError, match="retry_model must be a mapping"):
+        check_joint_settings(retry_model=16)

@@ -28,11 +28,12 @@ from __future__ import annotations
 import functools
 import time
 import zlib
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.search import (
@@ -214,6 +215,7 @@ def check_joint_settings(
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
+    retry_model: Any = None,
     **_other: Any,
 ) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
@@ -230,6 +232,8 @@ def check_joint_settings(
     if rested_leave_reward > 0:
         # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
         raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
+    if retry_model is not None and not isinstance(retry_model, Mapping):
+        raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
 
 
 def replan_jointly(
@@ -255,6 +259,7 @@ def replan_jointly(
     initial_exploration_per_step: float | None = 0.1,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
+    retry_model: dict[str, Any] | None = None,
     round_name: str = "stage3",
     replanned: Collection[int] | None = None,
 ) -> Replan:
@@ -307,6 +312,9 @@ def replan_jointly(
         fewer env steps on room-32-32-4 at 32 robots, the same sums of costs (benchmarks/).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
+    :param retry_model: model arguments over ``model`` for the attempts after one whose training
+        learned no plan (``None``: the same model for every attempt); the attempt record has
+        ``retry_model`` where they apply.
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
 
@@ -323,6 +331,9 @@ def replan_jointly(
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
+    retry_agent = None
+    if retry_model:
+        retry_agent, _ = joint_agent(context.agent, OmegaConf.merge(model or {}, retry_model), env)
     partners = conflict_partners(cluster, conflicts)
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
@@ -333,6 +344,7 @@ def replan_jointly(
         idle = tuple(robot for robot in partners if robot not in busy)
     env_steps = 0
     leave_reward_learned_nothing = False
+    trainings_failed = 0
     for attempt in range(max_attempts):
         area = collision_area(
             problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth, max_conflict_steps
@@ -377,22 +389,26 @@ def replan_jointly(
             area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
-        make_model = model_factory(agent)
+        trained = agent
+        if retry_agent is not None and trainings_failed:
+            trained = retry_agent
+            record["retry_model"] = OmegaConf.to_container(OmegaConf.create(retry_model))
+        make_model = model_factory(trained)
         fewest_steps = record.get("fewest_steps")
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
-            eps = min(float(agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
+            eps = min(float(trained.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
             record["exploration_initial_eps"] = round(eps, 4)
             make_model = functools.partial(make_model, exploration_initial_eps=eps)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
-        early = agent.early_stopping
+        early = trained.early_stopping
         patience = early.patience
         if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
             patience = max(int(patience), int(patience_above_lowest))
         result = train_on_grid(
             make_env,
             make_model,
-            total_timesteps=joint_budget(int(agent.joint_timesteps), area),
-            n_envs=int(agent.n_envs),
+            total_timesteps=joint_budget(int(trained.joint_timesteps), area),
+            n_envs=int(trained.n_envs),
             # its own seed per round, cluster and attempt: a retry is a new draw
             seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
             check_freq=int(early.check_freq),
@@ -409,6 +425,7 @@ def replan_jointly(
         env_steps += result.env_steps
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:
+            trainings_failed += 1
             leave_reward_learned_nothing |= "leave_goal_rewards" in record
             record["result"] = (
                 f"gave up after {result.env_steps} steps without a solved rollout"
