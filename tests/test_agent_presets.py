@@ -17,6 +17,7 @@ def test_paper_preset_is_faithful():
     assert list(model.policy_kwargs.net_arch) == [10]
     assert paper.joint_timesteps == 16000
     assert paper.env.reward_shaping is False and paper.early_stopping.patience is None
+    assert not paper.get("joint_retry_model")  # stage 3's retries train the paper's model too
 
 
 @pytest.mark.parametrize(("name", "algorithm"), [("paper", PERDQN), ("tuned", PERDQN), ("qrdqn", PERQRDQN)])

@@ -511,7 +511,18 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
     assert [a.get("leave_goal_rewards") for a in replan.report.details["attempts"]] == [[-3.0, 0.0], None, None]
 
 
-def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(monkeypatch):
+@pytest.mark.parametrize(
+    "agent_section, stage_retry_model, retried",
+    [
+        ({"gradient_steps": 16}, None, {"gradient_steps": 16}),
+        ({}, {"gradient_steps": 12}, {"gradient_steps": 12}),
+        ({"gradient_steps": 16}, {"gradient_steps": 12}, {"gradient_steps": 12}),
+    ],
+    ids=["the agent's section", "the stage's retry_model", "the stage's over the agent's"],
+)
+def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
+    monkeypatch, agent_section, stage_retry_model, retried
+):
     problem, plan = corridor()
     trained = []
 
@@ -521,20 +532,39 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
         return TrainingResult(None, None, 100, None, 0.0)
 
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    preset = agent()
+    preset.joint_retry_model = agent_section
     replan = replan_jointly(
         problem,
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(agent=agent(), seed=0),
+        RunContext(agent=preset, seed=0),
         model={"batch_size": 16},
-        retry_model={"gradient_steps": 16},
+        retry_model=stage_retry_model,
     )
     assert replan.segments is None
     # over the stage's own model arguments, from the attempt after the first failed training
-    assert trained == [(int(agent().joint_model.gradient_steps), 16), (16, 16), (16, 16)]
-    retried = {"gradient_steps": 16}
+    first = int(preset.joint_model.gradient_steps)
+    steps = retried["gradient_steps"]
+    assert trained == [(first, 16), (steps, 16), (steps, 16)]
     assert [a.get("retry_model") for a in replan.report.details["attempts"]] == [None, retried, retried]
+
+
+def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
+    problem, plan = corridor()
+    trained = []
+
+    def learns_nothing(make_env, make_model, **kwargs):
+        trained.append(make_model(env=make_env()).gradient_steps)
+        return TrainingResult(None, None, 100, None, 0.0)
+
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    preset = agent()
+    preset.joint_retry_model = {}
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0))
+    assert trained == [int(preset.joint_model.gradient_steps)] * 3
+    assert all("retry_model" not in a for a in replan.report.details["attempts"])
 
 
 def test_a_retry_model_that_is_not_a_mapping_is_refused():

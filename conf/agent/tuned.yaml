@@ -56,6 +56,11 @@ joint_model:                     # stage 3's model, over model above
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
     net_arch: [128]
+# over joint_model for stage 3's attempts after a training that learned no plan: twice the
+# updates per transition. On maze-32-32-2 at 32 robots such retries solved 12 of 16 against 7
+# of 21 with 8 (benchmarks/); the common windows, solved at once, do not pay for them.
+joint_retry_model:
+  gradient_steps: 16
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
 # Stage 1's budget per robot: 16,000 steps plus 1,000 per step of its shortest path (1.5 to 4
 # times what the preset needed to a first solved path on MovingAI rooms; paper: 16,000 for all)

@@ -33,7 +33,6 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.search import (
@@ -47,7 +46,7 @@ from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.splice import revisit_cuts
-from dcte_sb3.rl.agent import joint_agent, model_factory
+from dcte_sb3.rl.agent import joint_agent, model_factory, retry_changes
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import train_on_grid
 
@@ -313,8 +312,9 @@ def replan_jointly(
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
-        learned no plan (``None``: the same model for every attempt); the attempt record has
-        ``retry_model`` where they apply.
+        learned no plan, over the agent's ``joint_retry_model`` section (both empty: the same
+        model for every attempt); the attempt record has ``retry_model`` (what the two change)
+        where they apply.
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
 
@@ -331,9 +331,10 @@ def replan_jointly(
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
+    retried = retry_changes(context.agent, retry_model)
     retry_agent = None
-    if retry_model:
-        retry_agent, _ = joint_agent(context.agent, OmegaConf.merge(model or {}, retry_model), env)
+    if retried:
+        retry_agent, _ = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
     partners = conflict_partners(cluster, conflicts)
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
@@ -392,7 +393,7 @@ def replan_jointly(
         trained = agent
         if retry_agent is not None and trainings_failed:
             trained = retry_agent
-            record["retry_model"] = OmegaConf.to_container(OmegaConf.create(retry_model))
+            record["retry_model"] = retried
         make_model = model_factory(trained)
         fewest_steps = record.get("fewest_steps")
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:

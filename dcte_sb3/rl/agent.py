@@ -40,15 +40,39 @@ def env_options(agent: DictConfig) -> dict[str, Any]:
 
 
 def joint_agent(
-    agent: DictConfig, model: dict[str, Any] | None = None, env: dict[str, Any] | None = None
+    agent: DictConfig,
+    model: dict[str, Any] | None = None,
+    env: dict[str, Any] | None = None,
+    *,
+    retry: bool = False,
+    retry_model: dict[str, Any] | None = None,
 ) -> tuple[DictConfig, dict[str, Any]]:
     """The agent and env options of joint-action training: ``model`` and ``env`` over the
-    agent's ``joint_model`` and ``joint_env`` sections, over its ``model`` and ``env``."""
+    agent's ``joint_model`` and ``joint_env`` sections, over its ``model`` and ``env``.
+
+    With ``retry`` (stage 3's attempts after a training that learned no plan), the agent's
+    ``joint_retry_model`` section goes over ``joint_model``, and ``retry_model`` over ``model``.
+    """
     joint = agent.copy()
     # Hydra's configs are in struct mode: without this, a joint_model key that model lacks
     # (e.g. +agent.joint_model.batches_per_draw=1) would be refused by the merge.
     base = agent.model.copy()
     OmegaConf.set_struct(base, False)
-    joint.model = OmegaConf.merge(base, agent.get("joint_model") or {}, model or {})
+    sections = [base, agent.get("joint_model") or {}]
+    if retry:
+        sections.append(agent.get("joint_retry_model") or {})
+    sections.append(model or {})
+    if retry:
+        sections.append(retry_model or {})
+    joint.model = OmegaConf.merge(*sections)
     options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
     return joint, options
+
+
+def retry_changes(agent: DictConfig, retry_model: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a retry changes in stage 3's model: the agent's ``joint_retry_model`` section with
+    ``retry_model`` over it (empty: retries train the same model)."""
+    changes = OmegaConf.merge(agent.get("joint_retry_model") or {}, retry_model or {})
+    container = OmegaConf.to_container(changes, resolve=True)
+    assert isinstance(container, dict)
+    return container

@@ -58,6 +58,6 @@ confirm_idle_partners: false
 initial_exploration_per_step: 0.1
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
-# Model arguments over model for the attempts after one whose training learned no plan
-# (empty: every attempt trains the same model), e.g. {gradient_steps: 16}.
+# Model arguments over model for the attempts after one whose training learned no plan, over
+# the agent's joint_retry_model section (both empty: every attempt trains the same model).
 retry_model: {}
