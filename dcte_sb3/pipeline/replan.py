@@ -5,7 +5,8 @@ a :class:`JointActionGridEnv` cut out of the grid around the cluster's conflicts
 robot's cell where the window starts to its cell where it ends, with the confirmed paths of all
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
-new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times.
+new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times, and
+with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps).
 Before it trains on an area, an exhaustive search over the window's joint states
 (:mod:`dcte_sb3.envs.search`) says whether any joint plan exists there, and what the cheapest
 one costs: an area without one is skipped at once, where training on it would spend a whole
