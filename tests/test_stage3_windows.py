@@ -517,8 +517,9 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
         ({"gradient_steps": 16}, None, {"gradient_steps": 16}),
         ({}, {"gradient_steps": 12}, {"gradient_steps": 12}),
         ({"gradient_steps": 16}, {"gradient_steps": 12}, {"gradient_steps": 12}),
+        ({"gradient_steps": 16, "batch_size": 64}, None, {"gradient_steps": 16}),
     ],
-    ids=["the agent's section", "the stage's retry_model", "the stage's over the agent's"],
+    ids=["the agent's section", "the stage's retry_model", "the stage's over the agent's", "the stage's model over it"],
 )
 def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
     monkeypatch, agent_section, stage_retry_model, retried

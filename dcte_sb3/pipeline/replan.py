@@ -47,7 +47,7 @@ from dcte_sb3.pipeline.individual import robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.splice import revisit_cuts
-from dcte_sb3.rl.agent import joint_agent, model_factory, retry_changes
+from dcte_sb3.rl.agent import joint_agent, model_changes, model_factory
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import train_on_grid
 
@@ -314,8 +314,8 @@ def replan_jointly(
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
         learned no plan, over the agent's ``joint_retry_model`` section (both empty: the same
-        model for every attempt); the attempt record has ``retry_model`` (what the two change)
-        where they apply.
+        model for every attempt); the attempt record has ``retry_model`` (the model arguments
+        that differ from the first attempts') where they apply.
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
 
@@ -332,10 +332,8 @@ def replan_jointly(
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
-    retried = retry_changes(context.agent, retry_model)
-    retry_agent = None
-    if retried:
-        retry_agent, _ = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
+    retry_agent, _ = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
+    retried = model_changes(agent, retry_agent)
     partners = conflict_partners(cluster, conflicts)
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
@@ -392,7 +390,7 @@ def replan_jointly(
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         trained = agent
-        if retry_agent is not None and trainings_failed:
+        if retried and trainings_failed:
             trained = retry_agent
             record["retry_model"] = retried
         make_model = model_factory(trained)

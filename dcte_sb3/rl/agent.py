@@ -69,10 +69,9 @@ def joint_agent(
     return joint, options
 
 
-def retry_changes(agent: DictConfig, retry_model: dict[str, Any] | None = None) -> dict[str, Any]:
-    """What a retry changes in stage 3's model: the agent's ``joint_retry_model`` section with
-    ``retry_model`` over it (empty: retries train the same model)."""
-    changes = OmegaConf.merge(agent.get("joint_retry_model") or {}, retry_model or {})
-    container = OmegaConf.to_container(changes, resolve=True)
+def model_changes(before: DictConfig, after: DictConfig) -> dict[str, Any]:
+    """The model arguments of agent ``after`` that differ from those of agent ``before``."""
+    changed = {key: value for key, value in after.model.items() if before.model.get(key) != value}
+    container = OmegaConf.to_container(OmegaConf.create(changed), resolve=True)
     assert isinstance(container, dict)
     return container
