@@ -57,8 +57,8 @@ joint_model:                     # stage 3's model, over model above
   policy_kwargs:
     net_arch: [128]
 # over joint_model for stage 3's attempts after a training that learned no plan: twice the
-# updates per transition. On maze-32-32-2 at 32 robots such retries solved 12 of 16 against 7
-# of 21 with 8 (benchmarks/); the common windows, solved at once, do not pay for them.
+# updates per transition. On maze-32-32-2 at 32 robots such retries solved 18 of 22 against 12
+# of 31 with 8 (benchmarks/); the common windows, solved at once, do not pay for them.
 joint_retry_model:
   gradient_steps: 16
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
