@@ -389,26 +389,26 @@ def replan_jointly(
             area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
-        trained = agent
+        attempt_agent = agent
         if retried and trainings_failed:
-            trained = retry_agent
+            attempt_agent = retry_agent
             record["retry_model"] = retried
-        make_model = model_factory(trained)
+        make_model = model_factory(attempt_agent)
         fewest_steps = record.get("fewest_steps")
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
-            eps = min(float(trained.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
+            eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
             record["exploration_initial_eps"] = round(eps, 4)
             make_model = functools.partial(make_model, exploration_initial_eps=eps)
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
-        early = trained.early_stopping
+        early = attempt_agent.early_stopping
         patience = early.patience
         if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
             patience = max(int(patience), int(patience_above_lowest))
         result = train_on_grid(
             make_env,
             make_model,
-            total_timesteps=joint_budget(int(trained.joint_timesteps), area),
-            n_envs=int(trained.n_envs),
+            total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), area),
+            n_envs=int(attempt_agent.n_envs),
             # its own seed per round, cluster and attempt: a retry is a new draw
             seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
             check_freq=int(early.check_freq),
