@@ -73,9 +73,9 @@ VARIANTS = {
     # attempt at the lower of the two
     "initial exploration 0.5": {"joint_model": {"exploration_initial_eps": 0.5}},
     "initial exploration 0.3": {"joint_model": {"exploration_initial_eps": 0.3}},
-    # the progress shaping (+1 a step closer to the robot's goal, -1 a step away) undiscounted, as
-    # the agent's env has it, at the learner's discount (potential-based, so it leaves the optimal
-    # plan as it is), or none: a plan that waits for the other robot is worth less while shaped
+    # the agent's progress shaping (+1 a step closer to the robot's goal, -1 a step away) is
+    # undiscounted, so a plan in which one robot waits for the other is worth less; these give it
+    # the learner's discount (potential-based: the best plan stays the best) or drop it
     "no shaping": {"joint_env": {"reward_shaping": False}},
     "shaping at gamma 0.9": {"joint_env": {"shaping_gamma": 0.9}},
 }
