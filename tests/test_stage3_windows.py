@@ -101,15 +101,56 @@ def test_exhaustive_search_finds_the_joint_plan_and_none_for_a_robot_parked_for_
     assert shortest_solution(window_of(problem, plan, park_at_goal=True)) is None
 
 
-def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan():
+@pytest.mark.parametrize("seeds_per_area", [1, 2])
+def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan(seeds_per_area):
     problem, plan = corridor()
     context = RunContext(agent=agent(park_at_goal=True), seed=0)
-    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context)
+    conflicts = detect_conflicts(plan)
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, context, max_areas=4, seeds_per_area=seeds_per_area)
     attempts = replan.report.details["attempts"]
     assert replan.segments is None and replan.report.env_steps == 0
-    assert len(attempts) == 3 and all(a["fewest_steps"] is None and "not trained" in a["result"] for a in attempts)
+    # each area once, however many seeds a trained area gets: the search would say the same
+    assert len(attempts) == 4 and all(a["fewest_steps"] is None and "not trained" in a["result"] for a in attempts)
+    assert [a["t"] for a in attempts] == [[1, 5], [0, 6], [0, 7], [0, 8]]  # every one larger
     assert all(a["lowest_cost"] is None for a in attempts)
     assert replan.report.details["planner"] == "joint_per_dqn"
+
+
+def learns_nothing(trained):
+    """A ``train_on_grid`` that appends each training's env to ``trained`` and learns no plan."""
+
+    def training(make_env, make_model, **kwargs):
+        trained.append(make_env())
+        return TrainingResult(None, None, 100, None, 0.0)
+
+    return training
+
+
+@pytest.mark.parametrize("max_areas, trainings", [(1, 0), (3, 1)], ids=["one area", "three areas"])
+def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trainings):
+    """At margin 0 the corridor's window has no joint env (both robots start on the conflict
+    cell); at margin 1 it has a 2-step plan. One attempt goes to the first area that can train."""
+    problem, plan = corridor()
+    trained = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(trained))
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), context, margin=0, max_attempts=1, max_areas=max_areas
+    )
+    attempts = replan.report.details["attempts"]
+    assert replan.segments is None
+    assert "no joint env" in attempts[0]["result"]
+    assert len(trained) == trainings and len(attempts) == 1 + trainings
+    if trainings:
+        assert attempts[1]["t"] == [2, 4] and attempts[1]["fewest_steps"] == 2  # margin 1
+        assert attempts[1]["result"] == "no collision-free joint plan learned"
+        assert "retry_model" not in attempts[1]  # the first training, though the second area
+
+
+@pytest.mark.parametrize("setting", ["max_attempts", "max_areas", "seeds_per_area"])
+def test_stage3_refuses_fewer_than_one_attempt_area_or_seed(setting):
+    with pytest.raises(ValueError, match=f"{setting} must be at least 1, got 0"):
+        check_joint_settings(**{setting: 0})
 
 
 def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():

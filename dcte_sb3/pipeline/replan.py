@@ -9,17 +9,17 @@ new seed on a larger area (``seeds_per_area`` tries per area), a bounded number 
 with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps).
 Before it trains on an area, an exhaustive search over the window's joint states
 (:mod:`dcte_sb3.envs.search`) says whether any joint plan exists there, and what the cheapest
-one costs: an area without one is skipped at once, where training on it would spend a whole
-attempt to learn nothing, and a training stops as soon as its greedy plan costs no more than
-the cheapest, since it cannot improve. The search only decides that; the plan is always the
-learner's. Each solved greedy plan is judged without the waits and loops it does not need
-(dropped wherever the plan stays valid in the area, as stage 4 does to the spliced plan), so a
-training ends on a plan that stage 4 would have made as cheap as any. A robot that has rested
-on its goal before the window and steps off it arrives anew, so plans are costed with its rest
-(:func:`rested_on_goal`), and where a plan without such a step is as cheap as any, the learner
-is rewarded against it. The conflict partners that no other group replans in the same round
-keep their paths; with ``confirm_idle_partners`` a group is held to them wherever the search
-finds a joint plan that is, in as few joint steps as without them.
+one costs: an area without one is skipped at once for the next larger one (up to ``max_areas``),
+where training on it would spend a whole attempt to learn nothing, and a training stops as soon
+as its greedy plan costs no more than the cheapest, since it cannot improve. The search only
+decides that; the plan is always the learner's. Each solved greedy plan is judged without the
+waits and loops it does not need (dropped wherever the plan stays valid in the area, as stage 4
+does to the spliced plan), so a training ends on a plan that stage 4 would have made as cheap as
+any. A robot that has rested on its goal before the window and steps off it arrives anew, so
+plans are costed with its rest (:func:`rested_on_goal`), and where a plan without such a step is
+as cheap as any, the learner is rewarded against it. The conflict partners that no other group
+replans in the same round keep their paths; with ``confirm_idle_partners`` a group is held to
+them wherever the search finds a joint plan that is, in as few joint steps as without them.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -210,6 +210,8 @@ def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
 
 
 def check_joint_settings(
+    max_attempts: int = 1,
+    max_areas: int = 1,
     seeds_per_area: int = 1,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
@@ -221,8 +223,9 @@ def check_joint_settings(
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
     calls it with its stage-3 settings when it is built, so a bad value stops a run before
     stage 1, not in a worker. Settings it does not name are not checked here."""
-    if seeds_per_area < 1:
-        raise ValueError(f"seeds_per_area must be at least 1, got {seeds_per_area}")
+    for name, value in (("max_attempts", max_attempts), ("max_areas", max_areas), ("seeds_per_area", seeds_per_area)):
+        if value < 1:
+            raise ValueError(f"{name} must be at least 1, got {value}")
     if give_up_steps is not None and give_up_steps < 1:
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
     if max_conflict_steps is not None and max_conflict_steps < 0:
@@ -246,6 +249,7 @@ def replan_jointly(
     margin: int = 2,
     growth: int = 1,
     max_attempts: int = 3,
+    max_areas: int = 6,
     seeds_per_area: int = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
@@ -267,7 +271,11 @@ def replan_jointly(
 
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
     :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
-    :param max_attempts: attempts before the cluster is reported as failed.
+    :param max_attempts: trainings that learn no plan before the cluster is reported as failed.
+    :param max_areas: areas tried before the cluster is reported as failed: an area the search
+        proves to hold no joint plan (or without a joint env: two robots ending on one cell) is
+        left untrained for the next larger one, and is no attempt. In a one-cell corridor a
+        robot may have to step out of the way further than the first areas reach (benchmarks/).
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
         larger area is a harder learning problem, but one too small may hold no joint plan).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
@@ -323,6 +331,8 @@ def replan_jointly(
     5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
     check_joint_settings(
+        max_attempts=max_attempts,
+        max_areas=max_areas,
         seeds_per_area=seeds_per_area,
         give_up_steps=give_up_steps,
         max_conflict_steps=max_conflict_steps,
@@ -344,11 +354,12 @@ def replan_jointly(
         idle = tuple(robot for robot in partners if robot not in busy)
     env_steps = 0
     leave_reward_learned_nothing = False
-    trainings_failed = 0
-    for attempt in range(max_attempts):
-        area = collision_area(
-            problem, plan, cluster, conflicts, margin + (attempt // seeds_per_area) * growth, max_conflict_steps
-        )
+    # trainings so far, none of which has learned a plan (one that does ends the replanning)
+    trainings = 0
+    area_index = seeds_on_area = 0
+    while trainings < max_attempts and area_index < max_areas:
+        attempt = len(details["attempts"])
+        area = collision_area(problem, plan, cluster, conflicts, margin + area_index * growth, max_conflict_steps)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
         if area.ends:
             record["ends"] = list(area.ends)
@@ -362,6 +373,7 @@ def replan_jointly(
             probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
         except ValueError as error:
             record["result"] = f"no joint env: {error}"
+            area_index, seeds_on_area = area_index + 1, 0
             continue
         # no joint plan costs less than the sum of the robots' own shortest paths
         lowest_cost = int(probe.shortest_distances.sum())
@@ -369,7 +381,13 @@ def replan_jointly(
             lowest_cost = _search_area(probe, record, lowest_cost, rested)
             if lowest_cost is None:
                 record["result"] = "no joint plan in this area (exhaustive search): not trained"
+                area_index, seeds_on_area = area_index + 1, 0
                 continue
+        # An area without a joint env or plan is left at once, untrained: it is no attempt, and
+        # a new seed would not change it. One that trains gets seeds_per_area attempts.
+        seeds_on_area += 1
+        if seeds_on_area == seeds_per_area:
+            area_index, seeds_on_area = area_index + 1, 0
         held = _hold_idle_partners(
             area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested, record.get("fewest_steps")
         )
@@ -390,7 +408,7 @@ def replan_jointly(
             record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
         make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         attempt_agent = agent
-        if retried and trainings_failed:
+        if retried and trainings:
             attempt_agent = retry_agent
             record["retry_model"] = retried
         make_model = model_factory(attempt_agent)
@@ -423,9 +441,9 @@ def replan_jointly(
             refine=functools.partial(_judged, probe, rested, drop_needless_waits),
         )
         env_steps += result.env_steps
+        trainings += 1
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:
-            trainings_failed += 1
             leave_reward_learned_nothing |= "leave_goal_rewards" in record
             record["result"] = (
                 f"gave up after {result.env_steps} steps without a solved rollout"

@@ -4,7 +4,13 @@ _target_: dcte_sb3.pipeline.replan.replan_jointly
 _partial_: true
 margin: 2                          # cells and steps around the conflicts on the first attempt
 growth: 1                          # added to the margin after seeds_per_area attempts
-max_attempts: 3
+max_attempts: 3                    # trainings that learn no plan before the group fails
+# Areas tried before the group fails. One the search proves to hold no joint plan is left
+# untrained for the next larger one and is no attempt: on maze-32-32-2 at 32 robots, a robot
+# resting on its goal in the one-cell bottom corridor had no plan with the passing robot within
+# margins 2 to 4, whose searches failed that pair in 11 rounds running; margin 5 has a 10-step
+# plan, learned by 3 seeds of 4 (benchmarks/).
+max_areas: 6
 # Attempts (each with its own seed) on one area before it grows. In the first MovingAI ladder
 # runs both groups whose first training failed failed again with a new seed on the same area,
 # and one of them then solved on the larger one: so the area grows at each retry.
