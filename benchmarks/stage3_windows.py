@@ -1,22 +1,22 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
     python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32 room64 maze32]
-                                        [--agent tuned] [--variants "window (tuned)" ...]
+                                        [--agent tuned] [--variants "window (tuned)" ...] [--match TEXT]
 
-The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py``
-(two robots must pass each other by a siding while a third robot's confirmed path crosses the
-window), and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI
-room-32-32-4 (``even-1``) with 16 robots, and the pairs of robots in step on one route of
-room-64-64-8 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do
-not depend on a learned stage. ``maze32`` holds windows of later rounds, stored with the plan
-that posed them (``benchmarks/windows/``: the hard ones of a maze-32-32-2 run with 32 robots and
-one it solved at once), each on the margin of its first area with a joint plan. Each window is
-first solved by an exhaustive search over joint states, with the reservations, which shows it
-has a joint plan and how short it can be. Then each variant of the agent preset (``--agent``,
-default tuned) trains ``replan_jointly`` once per seed (one attempt, the given budget for a pair
-in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many seeds found a
-joint plan, their median steps to it and the seconds of all the variant's trainings on the window
-(one torch thread; run nothing beside it when the seconds matter).
+The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py`` (two
+robots must pass each other by a siding while a third robot's confirmed path crosses the window),
+and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI room-32-32-4
+(``even-1``) with 16 robots, and the pairs of robots in step on one route of room-64-64-8
+(``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do not depend on
+a learned stage. ``maze32`` holds windows of later rounds, stored with the plan that posed them
+(``benchmarks/windows/``: hard ones of maze-32-32-2 runs with 32 robots and one solved at once;
+``--match`` picks windows by name), each on the margin of its first area with a joint plan. Each
+window is first solved by an exhaustive search over joint states, with the reservations, which
+shows it has a joint plan and how short it can be. Then each variant of the agent preset
+(``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the given
+budget for a pair in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many
+seeds found a joint plan, their median steps to it and the seconds of all the variant's trainings
+on the window (one torch thread; run nothing beside it when the seconds matter).
 """
 
 from __future__ import annotations
@@ -41,7 +41,13 @@ from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.world import load_scenario, random_scenario
 
 STORED_WINDOWS = tuple(
-    Path(__file__).parent / "windows" / name for name in ("maze32_even1_32robots.json", "maze32_even3_32robots.json")
+    Path(__file__).parent / "windows" / name
+    for name in (
+        "maze32_even1_32robots.json",
+        "maze32_even3_32robots.json",
+        "maze32_even3_32robots_round10.json",
+        "maze32_even1_32robots_seed2.json",
+    )
 )
 
 VARIANTS = {
@@ -137,6 +143,7 @@ def main() -> None:
     parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", "maze32"])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
     parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
+    parser.add_argument("--match", help="only the windows whose name holds this text")
     args = parser.parse_args()
     th.set_num_threads(1)
     cases = []
@@ -163,6 +170,8 @@ def main() -> None:
                 cases += stored_windows(path)
         else:
             parser.error(f"unknown case {name!r}")
+    if args.match:
+        cases = [case for case in cases if args.match in case[0]]
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
     print("|---|---|" + "---|" * len(args.variants))
     for name, problem, plan, group, margin in cases:
@@ -182,7 +191,7 @@ def main() -> None:
                 context = RunContext(agent=agent, seed=seed)
                 # the whole budget, without stage 3's give-up: the variants' learning is compared
                 replan = replan_jointly(
-                    problem, plan, group, conflicts, context, max_attempts=1, give_up_steps=None, **window
+                    problem, plan, group, conflicts, context, max_attempts=1, max_areas=1, give_up_steps=None, **window
                 )
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
