@@ -116,7 +116,10 @@ def test_an_interrupted_run_records_what_it_finished(tmp_path, signal_number):
         "progress_bar=false",
         "scenario=warehouse",
         "n_jobs=1",
+        # every robot trains exactly 8,000 steps (a few seconds): the signal comes during robot 2's
         "agent.early_stopping.patience=null",
+        "agent.single_robot_timesteps=8000",
+        "agent.single_robot_timesteps_per_step=0",
     ]
     process = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint

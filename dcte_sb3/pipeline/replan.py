@@ -273,7 +273,7 @@ def replan_jointly(
     :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
     :param max_attempts: trainings that learn no plan before the cluster is reported as failed.
     :param max_areas: areas tried before the cluster is reported as failed: an area the search
-        proves to hold no joint plan (or without a joint env: two robots ending on one cell) is
+        proves to hold no joint plan (or without a joint env, e.g. two robots start on one cell) is
         left untrained for the next larger one, and is no attempt. In a one-cell corridor a
         robot may have to step out of the way further than the first areas reach (benchmarks/).
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a

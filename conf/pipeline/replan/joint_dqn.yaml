@@ -8,8 +8,8 @@ max_attempts: 3                    # trainings that learn no plan before the gro
 # Areas tried before the group fails. One the search proves to hold no joint plan is left
 # untrained for the next larger one and is no attempt: on maze-32-32-2 at 32 robots, a robot
 # resting on its goal in the one-cell bottom corridor had no plan with the passing robot within
-# margins 2 to 4, whose searches failed that pair in 11 rounds running; margin 5 has a 10-step
-# plan, learned by 3 seeds of 4 (benchmarks/).
+# margins 2 to 4, whose searches failed that pair in 11 rounds running of one run; margin 5
+# holds a 10-step plan (benchmarks/).
 max_areas: 6
 # Attempts (each with its own seed) on one area before it grows. In the first MovingAI ladder
 # runs both groups whose first training failed failed again with a new seed on the same area,
