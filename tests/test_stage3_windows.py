@@ -116,11 +116,11 @@ def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan(seeds_
     assert replan.report.details["planner"] == "joint_per_dqn"
 
 
-def learns_nothing(trained):
-    """A ``train_on_grid`` that appends each training's env to ``trained`` and learns no plan."""
+def learns_nothing(models):
+    """A ``train_on_grid`` that appends each training's model to ``models`` and learns no plan."""
 
     def training(make_env, make_model, **kwargs):
-        trained.append(make_env())
+        models.append(make_model(env=make_env()))
         return TrainingResult(None, None, 100, None, 0.0)
 
     return training
@@ -131,8 +131,8 @@ def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trai
     """At margin 0 the corridor's window has no joint env (both robots start on the conflict
     cell); at margin 1 it has a 2-step plan. One attempt goes to the first area that can train."""
     problem, plan = corridor()
-    trained = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(trained))
+    models = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
         problem, plan, (0, 1), detect_conflicts(plan), context, margin=0, max_attempts=1, max_areas=max_areas
@@ -140,7 +140,7 @@ def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trai
     attempts = replan.report.details["attempts"]
     assert replan.segments is None
     assert "no joint env" in attempts[0]["result"]
-    assert len(trained) == trainings and len(attempts) == 1 + trainings
+    assert len(models) == trainings and len(attempts) == 1 + trainings
     if trainings:
         assert attempts[1]["t"] == [2, 4] and attempts[1]["fewest_steps"] == 2  # margin 1
         assert attempts[1]["result"] == "no collision-free joint plan learned"
@@ -566,14 +566,8 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
     monkeypatch, agent_section, stage_retry_model, retried
 ):
     problem, plan = corridor()
-    trained = []
-
-    def learns_nothing(make_env, make_model, **kwargs):
-        model = make_model(env=make_env())
-        trained.append((model.gradient_steps, model.batch_size))
-        return TrainingResult(None, None, 100, None, 0.0)
-
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    models = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
     preset = agent()
     preset.joint_retry_model = agent_section
     replan = replan_jointly(
@@ -589,23 +583,18 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
     # over the stage's own model arguments, from the attempt after the first failed training
     first = int(preset.joint_model.gradient_steps)
     steps = retried["gradient_steps"]
-    assert trained == [(first, 16), (steps, 16), (steps, 16)]
+    assert [(model.gradient_steps, model.batch_size) for model in models] == [(first, 16), (steps, 16), (steps, 16)]
     assert [a.get("retry_model") for a in replan.report.details["attempts"]] == [None, retried, retried]
 
 
 def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
     problem, plan = corridor()
-    trained = []
-
-    def learns_nothing(make_env, make_model, **kwargs):
-        trained.append(make_model(env=make_env()).gradient_steps)
-        return TrainingResult(None, None, 100, None, 0.0)
-
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    models = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
     preset = agent()
     preset.joint_retry_model = {}
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0))
-    assert trained == [int(preset.joint_model.gradient_steps)] * 3
+    assert [model.gradient_steps for model in models] == [int(preset.joint_model.gradient_steps)] * 3
     assert all("retry_model" not in a for a in replan.report.details["attempts"])
 
 
