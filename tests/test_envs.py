@@ -13,6 +13,7 @@ from dcte_sb3.envs import (
     path_footprint,
     scenario_env,
 )
+from dcte_sb3.envs.search import fewest_steps_to_success
 
 UP, DOWN, LEFT, RIGHT, STOP = range(5)
 
@@ -296,6 +297,36 @@ def test_start_time_aligns_with_reservations():
     reservations = SpaceTimeReservations.from_cells([(6, (0, 1))], (3, 4))
     assert single(reservations=reservations, start_time=5).step(RIGHT)[1] == -1.0
     assert single(reservations=reservations, start_time=0).step(RIGHT)[1] == 0.0
+
+
+def test_a_final_goal_counts_only_once_no_reservation_crosses_it_again():
+    # A corridor of three cells; a confirmed robot passes over the goal (0, 2) at step 3 only.
+    grid = np.zeros((1, 3), dtype=bool)
+    reservations = SpaceTimeReservations.from_cells([(3, (0, 2))], (1, 3))
+    passing = JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=reservations)
+    final = JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=reservations, final_goals=[True])
+    assert passing.goal_from.tolist() == [0] and final.goal_from.tolist() == [4]
+    # the episode must last until the goal is free for good, and then reach it
+    assert final.max_episode_steps == passing.max_episode_steps + 4
+    for env in (passing, final):
+        env.reset(seed=0)
+        env.step(RIGHT)
+        _, reward, terminated, _, info = env.step(RIGHT)
+        assert terminated is (env is passing) and info["is_success"] is (env is passing)
+        assert reward == (1.0 if env is passing else 0.0)  # standing on it before then is no arrival
+    assert fewest_steps_to_success(passing) == 2 and fewest_steps_to_success(final) == 4
+    # it steps aside for the robot passing, and back: the goal reward once, at step 4
+    rewards = [final.step(action)[1] for action in (LEFT, RIGHT)]
+    assert rewards == [0.0, 1.0] and final.at_goal.all() and final.t == 4
+
+
+def test_a_final_goal_reserved_for_good_is_refused():
+    grid = np.zeros((1, 3), dtype=bool)
+    parked = SpaceTimeReservations.from_paths([[(0, 1), (0, 2)]], (1, 3))
+    with pytest.raises(ValueError, match=r"robot 1 goal \[0, 2\] is reserved for good"):
+        JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=parked, final_goals=[True])
+    with pytest.raises(ValueError, match="final_goals must give one flag per robot"):
+        JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=parked, final_goals=[True, False])
 
 
 def test_from_paths_rejects_conflicting_confirmed_paths_unless_told():

@@ -49,8 +49,10 @@ def random_env(rng: np.random.Generator, n_robots: int, first_on_goal: bool = Fa
             park_at_goal=bool(rng.random() < 0.5),
             start_time=int(rng.integers(0, 3)),
             max_episode_steps=int(rng.integers(1, 10 if n_robots < 3 else 5)),
+            # goals that count only once the reservations have left them for good
+            final_goals=[bool(flag) for flag in rng.random(n_robots) < 0.3],
         )
-    except ValueError:  # a goal walled off from its start
+    except ValueError:  # a goal walled off from its start, or reserved for good
         return None
 
 
@@ -66,6 +68,8 @@ def test_the_layered_search_agrees_with_stepping_the_env_on_random_windows():
         outcomes.append(expected)
     # the cases hold plans of several lengths and windows with none
     assert outcomes.count(None) >= 10 and len({n for n in outcomes if n is not None}) >= 4
+    # and goals that count only after a reservation has passed them
+    assert sum((env.goal_from > env.start_time).any() for env in envs) >= 3
 
 
 def lowest_cost_by_stepping(env, rested=()) -> int | None:
@@ -77,9 +81,9 @@ def lowest_cost_by_stepping(env, rested=()) -> int | None:
         return sum(arrivals) + sum(rested[i] for i, arrival in enumerate(arrivals) if rested and arrival > 0)
 
     env.reset(seed=0)
-    on_goal = (env.positions == env.goals).all(axis=1)
-    if on_goal.all():
+    if env.at_goal.all():
         return 0
+    on_goal = (env.positions == env.goals).all(axis=1)
     start = (env.positions.tobytes(), env.at_goal.tobytes(), 0, tuple(0 if g else None for g in on_goal))
     seen, frontier, best = {start}, [start], None
     while frontier:
@@ -123,7 +127,7 @@ def test_the_lowest_sum_of_costs_agrees_with_every_episode_stepped_on_random_win
 
 def test_the_lowest_sum_of_costs_counts_a_robot_that_leaves_its_goal_with_its_rest_before():
     rng = np.random.default_rng(2)
-    cases = [random_env(rng, 2, first_on_goal=True) for _ in range(160)]
+    cases = [random_env(rng, 2, first_on_goal=True) for _ in range(240)]
     envs = [env for env in cases if env is not None and env.max_episode_steps <= 4]
     changed = 0
     for env in envs:

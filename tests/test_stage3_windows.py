@@ -32,6 +32,7 @@ from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import TrainingResult
+from dcte_sb3.world import load_scenario
 from dcte_sb3.world.grid import STOP
 
 # A one-cell corridor with a siding above (1, 3). Robot 1 sits on its goal (1, 3), right under
@@ -160,7 +161,6 @@ def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
     joint plan at all (and the learner failed three attempts on it); robot 1 is not confirmed, as
     it conflicts with robot 8, and without it the window has a 5-step joint plan."""
     from dcte_sb3.pipeline.replan import conflict_partners
-    from dcte_sb3.world import load_scenario
 
     paths = json.loads((Path(__file__).parent / "data" / "warehouse_stage1_paths.json").read_text())
     plan = Plan.from_lists(paths)
@@ -601,3 +601,81 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
 def test_a_retry_model_that_is_not_a_mapping_is_refused():
     with pytest.raises(ValueError, match="retry_model must be a mapping"):
         check_joint_settings(retry_model=16)
+
+
+def recording_failures(envs):
+    """A ``train_on_grid`` that keeps each training's env and learns no plan."""
+
+    def training(make_env, make_model, **kwargs):
+        envs.append(make_env())
+        return TrainingResult(None, None, 100, None, 0.0)
+
+    return training
+
+
+@pytest.mark.parametrize("alone_after, robots", [(1, [2, 1, 1]), (0, [1, 1, 1]), (None, [2, 2, 2])])
+def test_after_a_failed_joint_training_the_robot_with_a_plan_alone_replans_alone(monkeypatch, alone_after, robots):
+    """In the corridor, robot 2 alone has no plan past robot 1 resting on its goal; robot 1 alone
+    does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
+    problem, plan = corridor()
+    envs = []
+    monkeypatch.setattr(replan_module, "train_on_grid", recording_failures(envs))
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), alone_after=alone_after
+    )
+    attempts = replan.report.details["attempts"]
+    assert replan.segments is None and [env.n_robots for env in envs] == robots
+    for env, attempt in zip(envs, attempts):
+        if env.n_robots == 1:
+            t_start, row, col = attempt["t"][0], attempt["rows"][0], attempt["cols"][0]
+            alone = attempt["alone"]
+            # it steps off the goal it rested on since t = 0, so its cost holds that rest
+            assert alone["robot"] == 1 and alone["lowest_cost"] == alone["fewest_steps"] + t_start
+            # robot 2 passes its goal (1, 3) at step 3: the goal counts from the step after on
+            assert env.goal_from.tolist() == [3 - t_start + 1] and env.goals.tolist() == [[1 - row, 3 - col]]
+        else:
+            assert "alone" not in attempt
+
+
+def test_stage3_refuses_a_negative_alone_after():
+    with pytest.raises(ValueError, match="alone_after must be at least 0 or null, got -1"):
+        check_joint_settings(alone_after=-1)
+
+
+def test_the_robot_alone_learns_to_step_aside_and_the_pair_is_clear():
+    problem, plan = corridor()
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), alone_after=0
+    )
+    assert replan.area.robots == (0,) and replan.report.details["attempts"][0]["cost"] == 4
+    spliced = splice_paths(plan, replan.area.robots, replan.area.t_start, replan.area.t_end, replan.segments)
+    assert spliced.paths[0] == ((1, 3), (1, 3), (0, 3), (0, 3), (1, 3))
+    assert detect_conflicts(spliced) == []
+
+
+def stored_window(name):
+    """A window of ``benchmarks/windows/`` (a round's plan of a MovingAI run) by its name."""
+    stored = json.loads(
+        (Path(__file__).parents[1] / "benchmarks" / "windows" / "maze32_even1_32robots.json").read_text()
+    )
+    window = next(w for w in stored["windows"] if w["name"] == name)
+    scenario = load_scenario(stored["scenario"], num_robots=stored["num_robots"])
+    plan = Plan(tuple(tuple(tuple(cell) for cell in path) for path in window["paths"]))
+    return PlanningProblem.from_scenario(scenario), plan, tuple(r - 1 for r in window["robots"]), window["margin"]
+
+
+def test_a_maze_pair_the_joint_learner_fails_is_solved_by_one_robot_alone():
+    """Robots 31 and 32 of maze-32-32-2 at 32 robots (round 9): the joint learner learned no
+    plan on its 5 x 5 area for 4 seeds of 4 at 15,000 steps (benchmarks/README.md); robot 31
+    alone, robot 32 held, finds the window's shortest plan."""
+    problem, plan, group, margin = stored_window("maze32 even-1 round9 robots 31-32")
+    conflicts = detect_conflicts(plan)
+    replan = replan_jointly(
+        problem, plan, group, conflicts, RunContext(agent=agent(), seed=0), margin=margin, alone_after=0
+    )
+    assert replan.segments is not None and replan.area.robots == (30,)
+    attempt = replan.report.details["attempts"][0]
+    assert attempt["alone"]["fewest_steps"] == attempt["fewest_steps"] == 7
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    assert not [c for c in detect_conflicts(spliced) if set(c.robots) == set(group)]

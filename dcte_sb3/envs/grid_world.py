@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 
 from dcte_sb3.envs.observations import GridLayout, ObservationEncoder, make_encoder
-from dcte_sb3.envs.reservations import SpaceTimeReservations
+from dcte_sb3.envs.reservations import FREE, SpaceTimeReservations
 from dcte_sb3.world.grid import MOVES, UNREACHABLE, Cell, as_grid, distance_map, in_bounds
 
 #: The paper's rewards.
@@ -70,6 +70,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         static_reserved: object | None = None,
         reservations: SpaceTimeReservations | None = None,
         start_time: int = 0,
+        final_goals: Sequence[bool] | None = None,
         render_mode: str | None = None,
     ) -> None:
         super().__init__()
@@ -94,8 +95,11 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
                     f"robot {robot} goal {self.goals[robot - 1].tolist()} is unreachable "
                     f"from its start {self.starts[robot - 1].tolist()}"
                 )
+        self.goal_from = self._goal_from(final_goals, reservations, start_time)
         if max_episode_steps is None:
-            max_episode_steps = 2 * int(start_distances.max()) + 10
+            # time to wait for the latest goal to be free for good, and then to reach it
+            waits = int(self.goal_from.max()) - int(start_time)
+            max_episode_steps = 2 * int(start_distances.max()) + 10 + max(0, waits)
         if max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be positive, got {max_episode_steps}")
         if not 0.0 < shaping_gamma <= 1.0:
@@ -156,6 +160,28 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         mask[cells[:, 0], cells[:, 1]] = True
         return mask
 
+    def _goal_from(
+        self, final_goals: Sequence[bool] | None, reservations: SpaceTimeReservations | None, start_time: int
+    ) -> np.ndarray:
+        """Per robot, the first step (the env's clock) from which standing on its goal counts:
+        ``start_time``, or for a robot of ``final_goals`` the step after the last at which a
+        reservation holds its goal, since it stays there for good once the episode is over."""
+        goal_from = np.full(self.n_robots, int(start_time), dtype=np.int64)
+        if final_goals is None:
+            return goal_from
+        if len(final_goals) != self.n_robots:
+            raise ValueError(f"final_goals must give one flag per robot ({self.n_robots}), got {list(final_goals)}")
+        if reservations is None:
+            return goal_from
+        for robot in np.nonzero(np.asarray(final_goals, dtype=bool))[0]:
+            row, col = self.goals[robot]
+            held = np.nonzero(reservations.holder[:, row, col] != FREE)[0]
+            if len(held) and held[-1] == reservations.horizon - 1:
+                raise ValueError(f"robot {robot + 1} goal {self.goals[robot].tolist()} is reserved for good")
+            if len(held):
+                goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
+        return goal_from
+
     def _check_robots(self) -> None:
         if self.n_robots == 0:
             raise ValueError("at least one robot is needed")
@@ -181,10 +207,10 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         super().reset(seed=seed)
         self._positions = self.starts.copy()
         self._previous_positions = self._positions
-        self._at_goal = (self._positions == self.goals).all(axis=1)
-        self._current_potential = self._potential(self._positions)
         self._t = self.start_time
         self._elapsed = 0
+        self._at_goal = (self._positions == self.goals).all(axis=1) & (self._t >= self.goal_from)
+        self._current_potential = self._potential(self._positions)
         return self._observation(), self._info(np.zeros(self.n_robots, dtype=bool))
 
     def step(self, action: int | np.integer) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict]:
@@ -220,7 +246,8 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
                 break
             new[undo] = old[undo]
 
-        on_goal = (new == self.goals).all(axis=1)
+        # a final goal counts from the step after its last reservation (goal_from) on
+        on_goal = (new == self.goals).all(axis=1) & (self._t + 1 >= self.goal_from)
         arrived = ~self._at_goal & on_goal
         # Without parking a robot may leave its goal again; it then gives its goal reward back,
         # so the goal reward of an episode is still paid once per robot and cannot be farmed.

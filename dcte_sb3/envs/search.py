@@ -82,7 +82,7 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
     """
     rules = _JointRules.of(env)
     states = rules.starts[None, :]
-    if (states == rules.goals).all():
+    if rules.done(states, env.start_time).all():
         return 0
     for elapsed in range(env.max_episode_steps):
         t = env.start_time + elapsed
@@ -91,7 +91,7 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
             ok, new = rules.transitions(states[first : first + rules.chunk], t)
             reached.append(new[ok])
         following = _unique_rows(np.concatenate(reached))
-        if (following == rules.goals).all(axis=1).any():
+        if rules.done(following, t + 1).any():
             return elapsed + 1
         if len(following) > max_states:
             raise SearchLimitReached(f"more than {max_states} joint states {elapsed + 1} steps in")
@@ -125,7 +125,7 @@ def lowest_sum_of_costs(
     :raises SearchLimitReached: when a set would hold more.
     """
     rules = _JointRules.of(env)
-    if (rules.starts == rules.goals).all():
+    if rules.done(rules.starts[None, :], env.start_time).all():
         return 0
     zero = np.zeros(1, dtype=np.int64)
     states, staying, cost = _may_stay(rules, rules.starts[None, :], zero, zero)
@@ -140,7 +140,7 @@ def lowest_sum_of_costs(
         chunks = [slice(first, first + rules.chunk) for first in range(0, len(states), rules.chunk)]
         parts = [_costed_successors(rules, states[c], staying[c], cost[c], t) for c in chunks]
         states, staying, cost = (np.concatenate([part[n] for part in parts]) for n in range(3))
-        done = (states == rules.goals).all(axis=1)
+        done = rules.done(states, t + 1)
         if done.any():
             lowest = int(cost[done].min())
             best = lowest if best is None else min(best, lowest)
@@ -166,7 +166,8 @@ def is_valid_joint_plan(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> b
         return False
     if not (cells[0] == env.starts).all() or ((cells < 0) | (cells >= env.grid.shape)).any():
         return False
-    done = (cells == env.goals).all(axis=(1, 2))
+    counts = env.start_time + np.arange(len(cells))[:, None] >= env.goal_from
+    done = ((cells == env.goals).all(axis=2) & counts).all(axis=1)
     return bool(done[-1] and not done[:-1].any() and not colliding_steps(env, cells).any())
 
 
@@ -185,7 +186,8 @@ def colliding_steps(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> np.nd
     if not (rules.offsets == 0).any(axis=0).all():
         bad |= step == 0  # an env without a stop action
     if rules.park_at_goal:
-        bad |= (old == rules.goals) & (new != old)
+        parked = env.start_time + np.arange(len(old))[:, None] >= rules.goal_from
+        bad |= (old == rules.goals) & parked & (new != old)
     colliding = bad.any(axis=1)
     for i in range(env.n_robots):
         for j in range(i + 1, env.n_robots):
@@ -211,6 +213,7 @@ class _JointRules:
     goals: np.ndarray
     offsets: np.ndarray  # (joint actions, robots): each robot's step in flat indices
     park_at_goal: bool
+    goal_from: np.ndarray  # per robot, the first step its goal counts (``GridWorldEnv.goal_from``)
     layers: np.ndarray | None  # the reservations' holders, one flat row per step
     distances: np.ndarray  # (robots, cells): each robot's distance to its goal
     chunk: int  # states expanded at once
@@ -231,6 +234,7 @@ class _JointRules:
             goals=(env.goals[:, 0] + 1) * width + env.goals[:, 1] + 1,
             offsets=MOVES[moves, 0] * width + MOVES[moves, 1],
             park_at_goal=env.park_at_goal,
+            goal_from=env.goal_from.copy(),
             layers=layers,
             distances=distances,
             chunk=max(1, _CHUNK_TRANSITIONS // len(moves)),
@@ -241,12 +245,20 @@ class _JointRules:
         """The first step (the env's clock, like the reservations) from which no layer changes."""
         return 0 if self.layers is None else len(self.layers) - 1
 
+    def done(self, states: np.ndarray, t: int) -> np.ndarray:
+        """Which states at step ``t`` have every robot on its goal, where it counts by then."""
+        return ((states == self.goals) & (t >= self.goal_from)).all(axis=1)
+
     def transitions(self, states: np.ndarray, t: int) -> tuple[np.ndarray, np.ndarray]:
         """``new[s, a]``: the cells that joint action a takes state s to in the step from ``t``;
         ``ok[s, a]``: whether it gets there with no collision."""
         old = np.broadcast_to(states[:, None, :], (len(states), len(self.offsets), states.shape[1]))
-        # robots parked on their goals do not move, whatever their action says
-        moving = (states != self.goals) if self.park_at_goal else np.ones_like(states, dtype=bool)
+        # robots parked on their goals do not move, whatever their action says; on a final goal
+        # before it counts a robot cannot have parked (it would have met the reservation there)
+        if self.park_at_goal:
+            moving = (states != self.goals) | (t < self.goal_from)
+        else:
+            moving = np.ones_like(states, dtype=bool)
         new = old + self.offsets[None] * moving[:, None, :]
         ok = ~self.walls[new].any(axis=2)
         n_robots = states.shape[1]

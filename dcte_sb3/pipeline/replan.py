@@ -6,7 +6,9 @@ robot's cell where the window starts to its cell where it ends, with the confirm
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
 new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times, and
-with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps).
+with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps); from
+``alone_after`` failed trainings on, a retry splits the group instead: one robot replans alone
+around the others' paths, where the search finds it a plan.
 Before it trains on an area, an exhaustive search over the window's joint states
 (:mod:`dcte_sb3.envs.search`) says whether any joint plan exists there, and what the cheapest
 one costs: an area without one is skipped at once for the next larger one (up to ``max_areas``),
@@ -204,15 +206,20 @@ REFERENCE_AREA_CELLS = 25
 
 def joint_budget(pair_timesteps: int, area: CollisionArea) -> int:
     """Training steps for ``area``'s robots: ``pair_timesteps`` for a pair in 5 x 5 cells,
-    times ``robots - 1``, times the area's cells over 25 (at least once)."""
+    times ``robots - 1`` (a robot alone as a pair), times the area's cells over 25 (at least once)."""
     rows, cols = area.shape
-    return int(round(pair_timesteps * (len(area.robots) - 1) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
+    return int(round(pair_timesteps * _pairs(area) * max(1.0, rows * cols / REFERENCE_AREA_CELLS)))
+
+
+def _pairs(area: CollisionArea) -> int:
+    return max(1, len(area.robots) - 1)
 
 
 def check_joint_settings(
     max_attempts: int = 1,
     max_areas: int = 1,
     seeds_per_area: int = 1,
+    alone_after: int | None = None,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
@@ -226,6 +233,8 @@ def check_joint_settings(
     for name, value in (("max_attempts", max_attempts), ("max_areas", max_areas), ("seeds_per_area", seeds_per_area)):
         if value < 1:
             raise ValueError(f"{name} must be at least 1, got {value}")
+    if alone_after is not None and alone_after < 0:
+        raise ValueError(f"alone_after must be at least 0 or null, got {alone_after}")
     if give_up_steps is not None and give_up_steps < 1:
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
     if max_conflict_steps is not None and max_conflict_steps < 0:
@@ -251,6 +260,7 @@ def replan_jointly(
     max_attempts: int = 3,
     max_areas: int = 6,
     seeds_per_area: int = 1,
+    alone_after: int | None = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     give_up_steps: int | None = 16000,
@@ -278,6 +288,13 @@ def replan_jointly(
         robot may have to step out of the way further than the first areas reach (benchmarks/).
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
         larger area is a harder learning problem, but one too small may hold no joint plan).
+    :param alone_after: after this many trainings that learned no joint plan, an attempt trains
+        one robot of the group alone in its area (the joint env of one robot: 5 actions), the
+        group's other robots held to their current paths like confirmed ones: the robot whose
+        plan alone the search finds cheapest for the window (:func:`_alone_in_area`; the
+        attempt record's ``alone``). Where no robot has a plan alone, the attempt trains the
+        group as before. The other robots keep their paths, so the pair's conflict is settled
+        and any of theirs with others is the next round's (``None``: never alone).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
@@ -334,6 +351,7 @@ def replan_jointly(
         max_attempts=max_attempts,
         max_areas=max_areas,
         seeds_per_area=seeds_per_area,
+        alone_after=alone_after,
         give_up_steps=give_up_steps,
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
@@ -388,36 +406,46 @@ def replan_jointly(
         seeds_on_area += 1
         if seeds_on_area == seeds_per_area:
             area_index, seeds_on_area = area_index + 1, 0
-        held = _hold_idle_partners(
-            area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested, record.get("fewest_steps")
-        )
-        if held is not None:
-            probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
-            record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
-        area_options = options
-        # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
-        # off is what the learner must do, and is not held against it; nor once an attempt with
-        # the reward has learned no plan at all, since a plan that steps off beats none.
-        if (
-            rested_leave_reward
-            and any(rested)
-            and record.get("resting_robots_stay") is not False
-            and not leave_reward_learned_nothing
-        ):
-            area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
-            record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
-        make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
+        train_area = area
+        fewest_steps = record.get("fewest_steps")
+        alone = None
+        if alone_after is not None and trainings >= alone_after and len(area.robots) > 1:
+            alone = _alone_in_area(problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested)
+        if alone is not None:
+            record["alone"] = alone.record
+            train_area, probe, lowest_cost, rested = alone.area, alone.env, alone.lowest_cost, alone.rested
+            fewest_steps = alone.record["fewest_steps"]
+            make_env = alone.make_env
+        else:
+            held = _hold_idle_partners(
+                area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested, fewest_steps
+            )
+            if held is not None:
+                probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
+                record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
+            area_options = options
+            # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
+            # off is what the learner must do, and is not held against it; nor once an attempt
+            # with the reward has learned no plan at all, since a plan that steps off beats none.
+            if (
+                rested_leave_reward
+                and any(rested)
+                and record.get("resting_robots_stay") is not False
+                and not leave_reward_learned_nothing
+            ):
+                area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
+                record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
+            make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         attempt_agent = agent
         if retried and trainings:
             attempt_agent = retry_agent
             record["retry_model"] = retried
         make_model = model_factory(attempt_agent)
-        fewest_steps = record.get("fewest_steps")
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
             eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
             record["exploration_initial_eps"] = round(eps, 4)
             make_model = functools.partial(make_model, exploration_initial_eps=eps)
-        name = f"{round_name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt + 1}"
+        name = f"{round_name}_robots{'-'.join(str(r + 1) for r in train_area.robots)}_attempt{attempt + 1}"
         early = attempt_agent.early_stopping
         patience = early.patience
         if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
@@ -425,7 +453,7 @@ def replan_jointly(
         result = train_on_grid(
             make_env,
             make_model,
-            total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), area),
+            total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), train_area),
             n_envs=int(attempt_agent.n_envs),
             # its own seed per round, cluster and attempt: a retry is a new draw
             seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
@@ -437,7 +465,7 @@ def replan_jointly(
             model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
             deadline=context.deadline,
             lowest_cost=lowest_cost,
-            give_up_after=None if give_up_steps is None else int(give_up_steps) * (len(area.robots) - 1),
+            give_up_after=None if give_up_steps is None else int(give_up_steps) * _pairs(train_area),
             refine=functools.partial(_judged, probe, rested, drop_needless_waits),
         )
         env_steps += result.env_steps
@@ -454,10 +482,83 @@ def replan_jointly(
         record["result"] = f"solved in {result.best.steps} local steps"
         record["cost"] = result.best.cost
         record["first_success_step"] = result.first_success_step
-        segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
+        segments = tuple(
+            tuple(train_area.to_global(cell) for cell in result.best.path(k)) for k in range(len(train_area.robots))
+        )
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
-        return Replan(area, segments, report)
+        return Replan(train_area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+@dataclass(frozen=True)
+class _AloneArea:
+    """One robot of a group's area replanning alone, the group's others held to their paths."""
+
+    area: CollisionArea
+    env: JointActionGridEnv
+    make_env: functools.partial
+    lowest_cost: int
+    rested: tuple[int, ...]
+    record: dict[str, Any]
+
+
+def _alone_in_area(
+    problem: PlanningProblem,
+    plan: Plan,
+    area: CollisionArea,
+    options: dict[str, Any],
+    confirmed_paths_as: ConfirmedAs,
+    safety_margin: int,
+    partners: Sequence[int],
+    rested: tuple[int, ...],
+) -> _AloneArea | None:
+    """The robot of ``area`` that replans alone most cheaply: its own env in the area (5 actions)
+    with the group's other robots held to their current paths like confirmed ones, chosen by the
+    search's lowest sum of costs of the window (its plan, the others' segments as they are);
+    ``None`` when no robot of the group has a plan alone. A robot that stays on its goal after
+    the window must find it free of the held paths for good (``final_goals``): else holding a
+    robot that passes its goal later would seem solved at once."""
+    best: tuple[tuple[int, int], _AloneArea] | None = None
+    for k, robot in enumerate(area.robots):
+        single = replace(area, robots=(robot,), ends=(area.robot_ends[k],) if area.ends else ())
+        final = area.robot_ends[k] >= len(plan.paths[robot]) - 1
+        alone_options = options | {"final_goals": [final]}
+        make_env = functools.partial(
+            window_env, problem, plan, single, alone_options, confirmed_paths_as, safety_margin, partners
+        )
+        try:
+            env = make_env()
+            fewest = fewest_steps_to_success(env)
+            lowest = None if fewest is None else lowest_sum_of_costs(env, rested=(rested[k],))
+        except (ValueError, SearchLimitReached):
+            continue
+        if lowest is None:
+            continue
+        held_cost = sum(
+            _segment_cost(plan, other, area.t_start, end, rest)
+            for other, end, rest in zip(area.robots, area.robot_ends, rested)
+            if other != robot
+        )
+        record = {
+            "robot": robot + 1,
+            "fewest_steps": fewest,
+            "lowest_cost": int(lowest),
+            "window_cost": lowest + held_cost,
+        }
+        key = (lowest + held_cost, fewest)
+        if best is None or key < best[0]:
+            best = key, _AloneArea(single, env, make_env, int(lowest), (rested[k],), record)
+    return None if best is None else best[1]
+
+
+def _segment_cost(plan: Plan, robot: int, t_start: int, end: int, rested: int) -> int:
+    """What ``robot``'s current segment from ``t_start`` to ``end`` costs as a window plan: the
+    steps until it stays on its end cell, plus ``rested`` if it leaves a goal it rested on."""
+    segment = [plan.position(robot, t) for t in range(t_start, end + 1)]
+    arrival = len(segment) - 1
+    while arrival > 0 and segment[arrival - 1] == segment[-1]:
+        arrival -= 1
+    return arrival + (rested if arrival > 0 else 0)
 
 
 @dataclass(frozen=True)
@@ -544,7 +645,15 @@ def _joint_positions(
     horizon = max(len(path) for path in paths)
     padded = [path + [path[-1]] * (horizon - len(path)) for path in paths]
     goals = [tuple(map(int, goal)) for goal in env.goals]
-    end = next((t for t in range(horizon) if all(path[t] == goal for path, goal in zip(padded, goals))), None)
+    counts = [int(step) - env.start_time for step in env.goal_from]
+    end = next(
+        (
+            t
+            for t in range(horizon)
+            if all(path[t] == goal and t >= first for path, goal, first in zip(padded, goals, counts))
+        ),
+        None,
+    )
     if end is None:
         return None
     steps = [list(step) for step in zip(*(path[: end + 1] for path in padded))]

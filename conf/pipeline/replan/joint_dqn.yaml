@@ -15,6 +15,12 @@ max_areas: 6
 # runs both groups whose first training failed failed again with a new seed on the same area,
 # and one of them then solved on the larger one: so the area grows at each retry.
 seeds_per_area: 1
+# After this many trainings that learned no joint plan, an attempt trains the group's robot
+# whose plan alone (one robot, 5 actions) the search finds cheapest, the others held to their
+# paths; a group where no robot has one trains jointly as before (null: never alone). On the
+# stored maze windows at 32 robots that the joint learner fails, one robot alone learned
+# where the pair did not (benchmarks/).
+alone_after: 1
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 # Env steps per robot beyond the first after which an attempt without one solved rollout ends
