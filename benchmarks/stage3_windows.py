@@ -16,7 +16,10 @@ shows it has a joint plan and how short it can be. Then each variant of the agen
 (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the given
 budget for a pair in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many
 seeds found a joint plan, their median steps to it and the seconds of all the variant's trainings
-on the window (one torch thread; run nothing beside it when the seconds matter).
+on the window (one torch thread; run nothing beside it when the seconds matter). The variant
+``one robot alone`` trains the group's robot with the cheapest plan alone, the others held to
+their paths, where the search finds one (``max_attempts=0, alone_attempts=1``; nothing trains
+where none has).
 """
 
 from __future__ import annotations
@@ -84,6 +87,9 @@ VARIANTS = {
     # the learner's discount (potential-based: the best plan stays the best) or drop it
     "no shaping": {"joint_env": {"reward_shaping": False}},
     "shaping at gamma 0.9": {"joint_env": {"shaping_gamma": 0.9}},
+    # stage 3's split of a group: the robot whose plan alone is cheapest, the others held to
+    # their paths (the preset's retries after a failed joint training, here from the first)
+    "one robot alone": {"replan": {"max_attempts": 0, "alone_attempts": 1}},
 }
 
 
@@ -182,6 +188,7 @@ def main() -> None:
             agent = load_group_config("agent", args.agent)
             changes = dict(VARIANTS[variant])
             agent.joint_timesteps = args.budget * changes.pop("budget_factor", 1)
+            stage = changes.pop("replan", {})
             for section, values in changes.items():
                 for key, value in values.items():
                     agent[section][key] = value
@@ -190,9 +197,10 @@ def main() -> None:
             for seed in range(args.seeds):
                 context = RunContext(agent=agent, seed=seed)
                 # the whole budget, without stage 3's give-up: the variants' learning is compared
-                replan = replan_jointly(
-                    problem, plan, group, conflicts, context, max_attempts=1, max_areas=1, give_up_steps=None, **window
+                settings = (
+                    {"max_attempts": 1, "alone_attempts": 0, "max_areas": 1, "give_up_steps": None} | window | stage
                 )
+                replan = replan_jointly(problem, plan, group, conflicts, context, **settings)
                 if replan.segments is not None:
                     solved.append(replan.report.env_steps)
             steps = f", median {statistics.median(solved):,.0f} steps" if solved else ""

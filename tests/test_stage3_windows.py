@@ -14,7 +14,13 @@ from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
-from dcte_sb3.envs.search import SearchLimitReached, is_valid_joint_plan, lowest_sum_of_costs, shortest_solution
+from dcte_sb3.envs.search import (
+    SearchLimitReached,
+    fewest_steps_to_success,
+    is_valid_joint_plan,
+    lowest_sum_of_costs,
+    shortest_solution,
+)
 from dcte_sb3.pipeline import replan as replan_module
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
@@ -107,7 +113,9 @@ def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan(seeds_
     problem, plan = corridor()
     context = RunContext(agent=agent(park_at_goal=True), seed=0)
     conflicts = detect_conflicts(plan)
-    replan = replan_jointly(problem, plan, (0, 1), conflicts, context, max_areas=4, seeds_per_area=seeds_per_area)
+    replan = replan_jointly(
+        problem, plan, (0, 1), conflicts, context, max_areas=4, seeds_per_area=seeds_per_area, alone_attempts=0
+    )
     attempts = replan.report.details["attempts"]
     assert replan.segments is None and replan.report.env_steps == 0
     # each area once, however many seeds a trained area gets: the search would say the same
@@ -136,7 +144,15 @@ def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trai
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), context, margin=0, max_attempts=1, max_areas=max_areas
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        context,
+        margin=0,
+        max_attempts=1,
+        max_areas=max_areas,
+        alone_attempts=0,
     )
     attempts = replan.report.details["attempts"]
     assert replan.segments is None
@@ -546,7 +562,8 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
         return TrainingResult(None, None, 100, None, 0.0)
 
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
-    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, alone_attempts=0)
     assert replan.segments is None
     assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
     assert [a.get("leave_goal_rewards") for a in replan.report.details["attempts"]] == [[-3.0, 0.0], None, None]
@@ -578,6 +595,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
         RunContext(agent=preset, seed=0),
         model={"batch_size": 16},
         retry_model=stage_retry_model,
+        alone_attempts=0,
     )
     assert replan.segments is None
     # over the stage's own model arguments, from the attempt after the first failed training
@@ -593,7 +611,9 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
     preset = agent()
     preset.joint_retry_model = {}
-    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0))
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0), alone_attempts=0
+    )
     assert [model.gradient_steps for model in models] == [int(preset.joint_model.gradient_steps)] * 3
     assert all("retry_model" not in a for a in replan.report.details["attempts"])
 
@@ -613,39 +633,76 @@ def recording_failures(envs):
     return training
 
 
-@pytest.mark.parametrize("alone_after, robots", [(1, [2, 1, 1]), (0, [1, 1, 1]), (None, [2, 2, 2])])
-def test_after_a_failed_joint_training_the_robot_with_a_plan_alone_replans_alone(monkeypatch, alone_after, robots):
+@pytest.mark.parametrize(
+    "max_attempts, alone_attempts, robots", [(3, 1, [2, 2, 2, 1]), (3, 0, [2, 2, 2]), (0, 2, [1, 1])]
+)
+def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_alone(
+    monkeypatch, max_attempts, alone_attempts, robots
+):
     """In the corridor, robot 2 alone has no plan past robot 1 resting on its goal; robot 1 alone
     does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
     problem, plan = corridor()
     envs = []
     monkeypatch.setattr(replan_module, "train_on_grid", recording_failures(envs))
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), alone_after=alone_after
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        RunContext(agent=agent(), seed=0),
+        max_attempts=max_attempts,
+        alone_attempts=alone_attempts,
     )
     attempts = replan.report.details["attempts"]
     assert replan.segments is None and [env.n_robots for env in envs] == robots
+    # the robots alone go over the areas again from the first, which grow as the joint ones did
+    alone = [attempt for attempt in attempts if "alone" in attempt]
+    assert [a["t"] for a in alone] == [[1, 5], [0, 6]][:alone_attempts]
     for env, attempt in zip(envs, attempts):
         if env.n_robots == 1:
             t_start, row, col = attempt["t"][0], attempt["rows"][0], attempt["cols"][0]
-            alone = attempt["alone"]
             # it steps off the goal it rested on since t = 0, so its cost holds that rest
-            assert alone["robot"] == 1 and alone["lowest_cost"] == alone["fewest_steps"] + t_start
+            assert attempt["alone"]["robot"] == 1
+            assert attempt["alone"]["lowest_cost"] == attempt["alone"]["fewest_steps"] + t_start
             # robot 2 passes its goal (1, 3) at step 3: the goal counts from the step after on
             assert env.goal_from.tolist() == [3 - t_start + 1] and env.goals.tolist() == [[1 - row, 3 - col]]
-        else:
-            assert "alone" not in attempt
 
 
-def test_stage3_refuses_a_negative_alone_after():
-    with pytest.raises(ValueError, match="alone_after must be at least 0 or null, got -1"):
-        check_joint_settings(alone_after=-1)
+def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt(monkeypatch):
+    """Two robots run a corridor head-on past one siding, which both reach at t = 3: held to the
+    other's path, neither can duck into it in time, while jointly one waits for the other."""
+    grid = np.array([[cell == "@" for cell in row] for row in ["@@@.@@@", ".......", "@@@@@@@"]])
+    east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
+    problem, plan = PlanningProblem(grid, (east[0], west[0]), (east[-1], west[-1])), Plan((east, west))
+    envs = []
+    monkeypatch.setattr(replan_module, "train_on_grid", recording_failures(envs))
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
+    (attempt,) = replan.report.details["attempts"]
+    assert envs == [] and replan.segments is None
+    assert attempt["result"].startswith("no robot of the group has a plan alone in this area")
+    area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), 2, 4)
+    assert fewest_steps_to_success(window_env(problem, plan, area, joint_agent(context.agent)[1])) == 6
+
+
+@pytest.mark.parametrize(
+    "settings, message",
+    [
+        ({"alone_attempts": -1}, "alone_attempts must be at least 0, got -1"),
+        ({"max_attempts": 0}, "max_attempts must be at least 1, got 0"),
+        ({"max_attempts": -1, "alone_attempts": 1}, "max_attempts must be at least 0, got -1"),
+    ],
+)
+def test_stage3_refuses_negative_alone_attempts_and_no_attempt_at_all(settings, message):
+    with pytest.raises(ValueError, match=message):
+        check_joint_settings(**settings)
+    check_joint_settings(max_attempts=0, alone_attempts=1)
 
 
 def test_the_robot_alone_learns_to_step_aside_and_the_pair_is_clear():
     problem, plan = corridor()
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), alone_after=0
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), max_attempts=0
     )
     assert replan.area.robots == (0,) and replan.report.details["attempts"][0]["cost"] == 4
     spliced = splice_paths(plan, replan.area.robots, replan.area.t_start, replan.area.t_end, replan.segments)
@@ -671,11 +728,20 @@ def test_a_maze_pair_the_joint_learner_fails_is_solved_by_one_robot_alone():
     problem, plan, group, margin = stored_window("maze32 even-1 round9 robots 31-32")
     conflicts = detect_conflicts(plan)
     replan = replan_jointly(
-        problem, plan, group, conflicts, RunContext(agent=agent(), seed=0), margin=margin, alone_after=0
+        problem, plan, group, conflicts, RunContext(agent=agent(), seed=0), margin=margin, max_attempts=0
     )
     assert replan.segments is not None and replan.area.robots == (30,)
     attempt = replan.report.details["attempts"][0]
-    assert attempt["alone"]["fewest_steps"] == attempt["fewest_steps"] == 7
+    # as few steps as the pair's joint plan in the area
+    assert (
+        attempt["alone"]["fewest_steps"]
+        == 7
+        == fewest_steps_to_success(
+            window_env(
+                problem, plan, collision_area(problem, plan, group, conflicts, margin, 4), joint_agent(agent())[1]
+            )
+        )
+    )
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert not [c for c in detect_conflicts(spliced) if set(c.robots) == set(group)]

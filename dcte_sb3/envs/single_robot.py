@@ -52,6 +52,12 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
     turns confirmed paths and a safety margin around them into obstacles.
 :param reservations: :class:`~dcte_sb3.envs.SpaceTimeReservations`, cells taken at given steps.
 :param start_time: absolute step at reset, to align with the reservations.
+:param final_goals: per robot, whether its goal is where it stays for good once the episode is
+    over (the end of its whole path, not a window's exit): such a goal counts as reached only
+    from the step after the last at which a reservation holds it (``env.goal_from``), since a
+    robot resting there then would be run into; a goal reserved for good is refused. The
+    default episode limit grows by that wait. Stage 3 sets it for a robot replanning alone
+    around another's held path, which may cross its goal after it arrives.
 :param render_mode: ``ansi`` or ``rgb_array``.
 """
 

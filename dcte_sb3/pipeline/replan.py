@@ -6,9 +6,9 @@ robot's cell where the window starts to its cell where it ends, with the confirm
 other robots as obstacles: as space-time reservations, as the paper's static obstacles (their
 cells plus a safety margin), or both. When no joint plan is found, training is retried with a
 new seed on a larger area (``seeds_per_area`` tries per area), a bounded number of times, and
-with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps); from
-``alone_after`` failed trainings on, a retry splits the group instead: one robot replans alone
-around the others' paths, where the search finds it a plan.
+with the agent's ``joint_retry_model`` (the tuned preset: twice the gradient steps). When those
+are spent, the group splits (``alone_attempts``): one robot replans alone around the others'
+paths, where the search finds it a plan.
 Before it trains on an area, an exhaustive search over the window's joint states
 (:mod:`dcte_sb3.envs.search`) says whether any joint plan exists there, and what the cheapest
 one costs: an area without one is skipped at once for the next larger one (up to ``max_areas``),
@@ -219,7 +219,7 @@ def check_joint_settings(
     max_attempts: int = 1,
     max_areas: int = 1,
     seeds_per_area: int = 1,
-    alone_after: int | None = None,
+    alone_attempts: int = 0,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
@@ -230,11 +230,14 @@ def check_joint_settings(
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
     calls it with its stage-3 settings when it is built, so a bad value stops a run before
     stage 1, not in a worker. Settings it does not name are not checked here."""
-    for name, value in (("max_attempts", max_attempts), ("max_areas", max_areas), ("seeds_per_area", seeds_per_area)):
+    for name, value in (("max_areas", max_areas), ("seeds_per_area", seeds_per_area)):
         if value < 1:
             raise ValueError(f"{name} must be at least 1, got {value}")
-    if alone_after is not None and alone_after < 0:
-        raise ValueError(f"alone_after must be at least 0 or null, got {alone_after}")
+    if alone_attempts < 0:
+        raise ValueError(f"alone_attempts must be at least 0, got {alone_attempts}")
+    if max_attempts < (0 if alone_attempts else 1):
+        # with no joint training a group can still be split (alone_attempts), never less
+        raise ValueError(f"max_attempts must be at least {0 if alone_attempts else 1}, got {max_attempts}")
     if give_up_steps is not None and give_up_steps < 1:
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
     if max_conflict_steps is not None and max_conflict_steps < 0:
@@ -260,7 +263,7 @@ def replan_jointly(
     max_attempts: int = 3,
     max_areas: int = 6,
     seeds_per_area: int = 1,
-    alone_after: int | None = 1,
+    alone_attempts: int = 1,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     give_up_steps: int | None = 16000,
@@ -281,20 +284,23 @@ def replan_jointly(
 
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
     :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
-    :param max_attempts: trainings that learn no plan before the cluster is reported as failed.
+    :param max_attempts: joint trainings that learn no plan before the group splits
+        (``alone_attempts``) or, with none, is reported as failed; 0 with ``alone_attempts``:
+        only robots alone.
     :param max_areas: areas tried before the cluster is reported as failed: an area the search
         proves to hold no joint plan (or without a joint env, e.g. two robots start on one cell) is
         left untrained for the next larger one, and is no attempt. In a one-cell corridor a
         robot may have to step out of the way further than the first areas reach (benchmarks/).
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
         larger area is a harder learning problem, but one too small may hold no joint plan).
-    :param alone_after: after this many trainings that learned no joint plan, an attempt trains
-        one robot of the group alone in its area (the joint env of one robot: 5 actions), the
-        group's other robots held to their current paths like confirmed ones: the robot whose
-        plan alone the search finds cheapest for the window (:func:`_alone_in_area`; the
-        attempt record's ``alone``). Where no robot has a plan alone, the attempt trains the
-        group as before. The other robots keep their paths, so the pair's conflict is settled
-        and any of theirs with others is the next round's (``None``: never alone).
+    :param alone_attempts: trainings of one robot alone once the joint ones are spent
+        (``max_attempts`` that learned nothing, or ``max_areas`` tried): over the areas again
+        from the first, the robot whose plan alone the search finds cheapest for the window
+        trains alone in the area (the joint env of one robot: 5 actions), the group's other
+        robots held to their current paths like confirmed ones (:func:`_alone_in_area`; the
+        attempt record's ``alone``); an area where no robot has a plan alone is left untrained.
+        The others keep their paths, so the group's own conflict is settled and any of theirs
+        with other robots is the next round's (0: never alone).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
@@ -351,7 +357,7 @@ def replan_jointly(
         max_attempts=max_attempts,
         max_areas=max_areas,
         seeds_per_area=seeds_per_area,
-        alone_after=alone_after,
+        alone_attempts=alone_attempts,
         give_up_steps=give_up_steps,
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
@@ -373,9 +379,17 @@ def replan_jointly(
     env_steps = 0
     leave_reward_learned_nothing = False
     # trainings so far, none of which has learned a plan (one that does ends the replanning)
-    trainings = 0
+    trainings = alone_trainings = 0
     area_index = seeds_on_area = 0
-    while trainings < max_attempts and area_index < max_areas:
+    splitting = False
+    while True:
+        if not splitting and (trainings >= max_attempts or area_index >= max_areas):
+            if not alone_attempts or len(cluster) < 2:
+                break
+            # the joint trainings are spent: one robot at a time, from the first area again
+            splitting, area_index, seeds_on_area = True, 0, 0
+        if splitting and (alone_trainings >= alone_attempts or area_index >= max_areas):
+            break
         attempt = len(details["attempts"])
         area = collision_area(problem, plan, cluster, conflicts, margin + area_index * growth, max_conflict_steps)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
@@ -387,20 +401,31 @@ def replan_jointly(
             record["rested"] = list(rested)
         area_env = functools.partial(window_env, problem, plan, area)
         unconfirmed = partners
-        try:
-            probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
-        except ValueError as error:
-            record["result"] = f"no joint env: {error}"
-            area_index, seeds_on_area = area_index + 1, 0
-            continue
-        # no joint plan costs less than the sum of the robots' own shortest paths
-        lowest_cost = int(probe.shortest_distances.sum())
-        if search_areas:
-            lowest_cost = _search_area(probe, record, lowest_cost, rested)
-            if lowest_cost is None:
-                record["result"] = "no joint plan in this area (exhaustive search): not trained"
+        alone = None
+        if splitting:
+            # the robots alone are searched instead: the joint search said its piece before
+            alone = _alone_in_area(problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested)
+            if alone is None:
+                record["result"] = (
+                    "no robot of the group has a plan alone in this area (exhaustive search): not trained"
+                )
                 area_index, seeds_on_area = area_index + 1, 0
                 continue
+        else:
+            try:
+                probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
+            except ValueError as error:
+                record["result"] = f"no joint env: {error}"
+                area_index, seeds_on_area = area_index + 1, 0
+                continue
+            # no joint plan costs less than the sum of the robots' own shortest paths
+            lowest_cost = int(probe.shortest_distances.sum())
+            if search_areas:
+                lowest_cost = _search_area(probe, record, lowest_cost, rested)
+                if lowest_cost is None:
+                    record["result"] = "no joint plan in this area (exhaustive search): not trained"
+                    area_index, seeds_on_area = area_index + 1, 0
+                    continue
         # An area without a joint env or plan is left at once, untrained: it is no attempt, and
         # a new seed would not change it. One that trains gets seeds_per_area attempts.
         seeds_on_area += 1
@@ -408,9 +433,6 @@ def replan_jointly(
             area_index, seeds_on_area = area_index + 1, 0
         train_area = area
         fewest_steps = record.get("fewest_steps")
-        alone = None
-        if alone_after is not None and trainings >= alone_after and len(area.robots) > 1:
-            alone = _alone_in_area(problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested)
         if alone is not None:
             record["alone"] = alone.record
             train_area, probe, lowest_cost, rested = alone.area, alone.env, alone.lowest_cost, alone.rested
@@ -470,6 +492,7 @@ def replan_jointly(
         )
         env_steps += result.env_steps
         trainings += 1
+        alone_trainings += splitting
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:
             leave_reward_learned_nothing |= "leave_goal_rewards" in record

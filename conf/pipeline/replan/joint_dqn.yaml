@@ -4,7 +4,7 @@ _target_: dcte_sb3.pipeline.replan.replan_jointly
 _partial_: true
 margin: 2                          # cells and steps around the conflicts on the first attempt
 growth: 1                          # added to the margin after seeds_per_area attempts
-max_attempts: 3                    # trainings that learn no plan before the group fails
+max_attempts: 3                    # joint trainings that learn no plan before the group splits
 # Areas tried before the group fails. One the search proves to hold no joint plan is left
 # untrained for the next larger one and is no attempt: on maze-32-32-2 at 32 robots, a robot
 # resting on its goal in the one-cell bottom corridor had no plan with the passing robot within
@@ -15,12 +15,13 @@ max_areas: 6
 # runs both groups whose first training failed failed again with a new seed on the same area,
 # and one of them then solved on the larger one: so the area grows at each retry.
 seeds_per_area: 1
-# After this many trainings that learned no joint plan, an attempt trains the group's robot
-# whose plan alone (one robot, 5 actions) the search finds cheapest, the others held to their
-# paths; a group where no robot has one trains jointly as before (null: never alone). On the
-# stored maze windows at 32 robots that the joint learner fails, one robot alone learned
-# where the pair did not (benchmarks/).
-alone_after: 1
+# Trainings of one robot alone once the joint trainings are spent (0: none): over the areas
+# again from the first, the group's robot whose plan alone (one robot, 5 actions) the search
+# finds cheapest, the others held to their paths; areas where no robot has one are skipped.
+# Only groups that would fail change. Such a robot learned where the pair did not on some of
+# the stored maze windows at 32 robots, but as the retry after one failed joint training it
+# took the place of joint retries that would have solved (benchmarks/).
+alone_attempts: 1
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 # Env steps per robot beyond the first after which an attempt without one solved rollout ends
