@@ -125,11 +125,16 @@ def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan(seeds_
     assert replan.report.details["planner"] == "joint_per_dqn"
 
 
-def learns_nothing(models):
-    """A ``train_on_grid`` that appends each training's model to ``models`` and learns no plan."""
+def learns_nothing(models=None, envs=None):
+    """A ``train_on_grid`` that learns no plan, appending each training's model to ``models``
+    and its env to ``envs``."""
 
     def training(make_env, make_model, **kwargs):
-        models.append(make_model(env=make_env()))
+        env = make_env()
+        if models is not None:
+            models.append(make_model(env=env))
+        if envs is not None:
+            envs.append(env)
         return TrainingResult(None, None, 100, None, 0.0)
 
     return training
@@ -623,16 +628,6 @@ def test_a_retry_model_that_is_not_a_mapping_is_refused():
         check_joint_settings(retry_model=16)
 
 
-def recording_failures(envs):
-    """A ``train_on_grid`` that keeps each training's env and learns no plan."""
-
-    def training(make_env, make_model, **kwargs):
-        envs.append(make_env())
-        return TrainingResult(None, None, 100, None, 0.0)
-
-    return training
-
-
 @pytest.mark.parametrize(
     "max_attempts, alone_attempts, robots", [(3, 1, [2, 2, 2, 1]), (3, 0, [2, 2, 2]), (0, 2, [1, 1])]
 )
@@ -643,7 +638,7 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
     does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
     problem, plan = corridor()
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", recording_failures(envs))
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
     replan = replan_jointly(
         problem,
         plan,
@@ -675,7 +670,7 @@ def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt(monkeypatch):
     east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
     problem, plan = PlanningProblem(grid, (east[0], west[0]), (east[-1], west[-1])), Plan((east, west))
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", recording_failures(envs))
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
     (attempt,) = replan.report.details["attempts"]
