@@ -740,3 +740,47 @@ def test_a_maze_pair_the_joint_learner_fails_is_solved_by_one_robot_alone():
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert not [c for c in detect_conflicts(spliced) if set(c.robots) == set(group)]
+
+
+def head_on_with_crossing():
+    """benchmarks/stage3_windows.py's corridor: two robots swap ends of a corridor with sidings
+    while a third drops through (1, 5) at t = 2; alone, robot 2 must step back onto its start."""
+    grid = np.array([[cell == "@" for cell in row] for row in ["@@@.@.@", ".......", "@@@@@.@"]])
+    east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
+    crossing = ((0, 5), (0, 5), (1, 5), (2, 5))
+    starts, goals = (east[0], west[0], crossing[0]), (east[-1], west[-1], crossing[-1])
+    return PlanningProblem(grid, starts, goals), Plan((east, west, crossing))
+
+
+@pytest.mark.parametrize(
+    "case, alone_first, robots",
+    [(corridor, True, 1), (corridor, False, 2), (head_on_with_crossing, True, 2)],
+    ids=["as cheap alone", "not asked", "dearer alone"],
+)
+def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_groups(
+    monkeypatch, case, alone_first, robots
+):
+    problem, plan = case()
+    envs = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        context,
+        alone_first=alone_first,
+        max_attempts=1,
+        alone_attempts=0,
+    )
+    (first,) = replan.report.details["attempts"]
+    assert [env.n_robots for env in envs] == [robots]
+    if robots == 1:
+        assert first["alone"]["window_cost"] <= first["lowest_cost"]
+        return
+    assert "alone" not in first
+    if alone_first:
+        # robot 2 has a plan alone there, but the window then costs more than jointly
+        split = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
+        assert split.report.details["attempts"][0]["alone"]["window_cost"] > first["lowest_cost"]

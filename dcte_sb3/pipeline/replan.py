@@ -264,6 +264,7 @@ def replan_jointly(
     max_areas: int = 6,
     seeds_per_area: int = 1,
     alone_attempts: int = 1,
+    alone_first: bool = False,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     give_up_steps: int | None = 16000,
@@ -301,6 +302,9 @@ def replan_jointly(
         attempt record's ``alone``); an area where no robot has a plan alone is left untrained.
         The others keep their paths, so the group's own conflict is settled and any of theirs
         with other robots is the next round's (0: never alone).
+    :param alone_first: a group's first training goes to one robot alone (as above) where the
+        area search finds its window plan as cheap as the group's cheapest joint plan, and to
+        the group otherwise; it counts as one of ``max_attempts``.
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
@@ -426,6 +430,12 @@ def replan_jointly(
                     record["result"] = "no joint plan in this area (exhaustive search): not trained"
                     area_index, seeds_on_area = area_index + 1, 0
                     continue
+            if alone_first and not trainings and record.get("lowest_cost") is not None:
+                candidate = _alone_in_area(
+                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested
+                )
+                if candidate is not None and candidate.record["window_cost"] <= record["lowest_cost"]:
+                    alone = candidate
         # An area without a joint env or plan is left at once, untrained: it is no attempt, and
         # a new seed would not change it. One that trains gets seeds_per_area attempts.
         seeds_on_area += 1

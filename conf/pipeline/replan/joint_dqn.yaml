@@ -22,6 +22,9 @@ seeds_per_area: 1
 # the stored maze windows at 32 robots, but as the retry after one failed joint training it
 # took the place of joint retries that would have solved (benchmarks/).
 alone_attempts: 1
+# Train one robot alone first (as above) wherever the area search finds its window plan as
+# cheap as the group's cheapest joint plan; the group otherwise. It counts as an attempt.
+alone_first: false
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 # Env steps per robot beyond the first after which an attempt without one solved rollout ends
