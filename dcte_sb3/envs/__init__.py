@@ -18,6 +18,7 @@ from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
 from dcte_sb3.envs.parallel import GridParallelEnv, parallel_env
 from dcte_sb3.envs.reservations import SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.single_robot import SingleRobotGridEnv
+from dcte_sb3.envs.vec_env import GridDummyVecEnv
 
 ENV_IDS = {
     "dcte/SingleRobotGrid-v0": "dcte_sb3.envs.single_robot:SingleRobotGridEnv",
@@ -35,6 +36,7 @@ __all__ = [
     "ENV_KINDS",
     "ENV_IDS",
     "GoalConditionedGridEnv",
+    "GridDummyVecEnv",
     "GridLayout",
     "GridParallelEnv",
     "GridWorldEnv",

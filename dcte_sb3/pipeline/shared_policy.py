@@ -27,6 +27,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
+from dcte_sb3.envs.vec_env import GridDummyVecEnv
 from dcte_sb3.pipeline.cache import input_digest
 from dcte_sb3.pipeline.individual import STAGE, IndividualPaths, learn_individual_paths
 from dcte_sb3.pipeline.plan import Path, StageReport
@@ -124,7 +125,10 @@ def _train_policy(problem, agent, options, timesteps, seed, context: RunContext,
     if context.deadline is not None:
         context.deadline.check(name)
     vec_env = make_vec_env(
-        lambda: GoalConditionedGridEnv(problem.map_grid, **options), n_envs=int(agent.n_envs), seed=seed
+        lambda: GoalConditionedGridEnv(problem.map_grid, **options),
+        n_envs=int(agent.n_envs),
+        seed=seed,
+        vec_env_cls=GridDummyVecEnv,
     )
     policy = model_factory(agent)(env=vec_env, seed=seed, tensorboard_log=context.tensorboard_dir)
     callback = None if context.deadline is None else StopAtDeadline(context.deadline)

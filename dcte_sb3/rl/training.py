@@ -12,6 +12,7 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.envs.vec_env import GridDummyVecEnv
 from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout, StopAtDeadline
 
 
@@ -60,7 +61,7 @@ def train_on_grid(
     start = time.perf_counter()
     if deadline is not None:
         deadline.check(tb_log_name)
-    vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
+    vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed, vec_env_cls=GridDummyVecEnv)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
     callback = GreedyPathCallback(
         make_env(),
