@@ -1,7 +1,8 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
-    python benchmarks/stage3_windows.py [--seeds 5] [--budget 15000] [--cases corridor open16 room32 room64 maze32]
-                                        [--agent tuned] [--variants "window (tuned)" ...] [--match TEXT]
+    python benchmarks/stage3_windows.py [--seeds 5] [--first-seed 0] [--budget 15000]
+                                        [--cases corridor open16 room32 room64 maze32] [--agent tuned]
+                                        [--variants "window (tuned)" ...] [--match TEXT]
 
 The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py`` (two
 robots must pass each other by a siding while a third robot's confirmed path crosses the window),
@@ -90,6 +91,17 @@ VARIANTS = {
     # stage 3's split of a group: the robot whose plan alone is cheapest, the others held to
     # their paths (the preset's retries after a failed joint training, here from the first)
     "one robot alone": {"replan": {"max_attempts": 0, "alone_attempts": 1}},
+    # the paper's -1 for stepping back onto the start, which in a window is where the robot
+    # stood at the window's first step: giving way often means stepping back onto it
+    "no return penalty": {"joint_env": {"return_to_start_reward": 0.0}},
+    "16 gradient steps, no return penalty": {
+        "joint_model": {"gradient_steps": 16},
+        "joint_env": {"return_to_start_reward": 0.0},
+    },
+    "one robot alone, no return penalty": {
+        "replan": {"max_attempts": 0, "alone_attempts": 1},
+        "joint_env": {"return_to_start_reward": 0.0},
+    },
 }
 
 
@@ -145,6 +157,7 @@ def shortest_joint_plan(problem, plan, group, margin: int = WINDOW["margin"]) ->
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first-seed to first-seed + seeds - 1")
     parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
     parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", "maze32"])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
@@ -194,7 +207,7 @@ def main() -> None:
                     agent[section][key] = value
             solved = []
             began = time.perf_counter()
-            for seed in range(args.seeds):
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
                 context = RunContext(agent=agent, seed=seed)
                 # the whole budget, without stage 3's give-up: the variants' learning is compared
                 settings = (
