@@ -1,7 +1,10 @@
+import functools
+
 import numpy as np
 import pytest
 
 from dcte_sb3.config import load_group_config
+from dcte_sb3.pipeline import dcte as dcte_module
 from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.dcte import DCTEPipeline
 from dcte_sb3.pipeline.execute import Execution, GridExecutor
@@ -9,6 +12,7 @@ from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individua
 from dcte_sb3.pipeline.plan import Conflict, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
+    Replan,
     collision_area,
     confirmed_obstacles,
     replan_jointly,
@@ -127,6 +131,38 @@ def test_a_large_cluster_splits_into_disjoint_groups_from_its_earliest_conflicts
 def test_max_robots_below_two_is_refused():
     with pytest.raises(ValueError, match="max_robots must be at least 2"):
         DCTEPipeline(astar_individual_paths, replan_prioritized, max_robots=1)
+
+
+def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off(monkeypatch):
+    """A stand-in for replan_jointly that gives each group back the segments it has: every
+    round's plan is the first's, and the rounds after the second train without alone_first."""
+    calls = []
+
+    def stage3(problem, plan, group, conflicts, context, round_name="stage3", replanned=None, alone_first=False):
+        calls.append(alone_first)
+        area = collision_area(problem, plan, group, conflicts, 1)
+        segments = tuple(
+            tuple(plan.position(robot, t) for t in range(area.t_start, end + 1))
+            for robot, end in zip(area.robots, area.robot_ends)
+        )
+        return Replan(area, segments, StageReport("joint_replanning", 0.0, 0, True, {}))
+
+    monkeypatch.setattr(dcte_module, "replan_jointly", stage3)
+    # two robots head-on along one row
+    scenario = make_scenario(np.zeros((3, 5), dtype=bool), [((1, 0), (1, 4)), ((1, 4), (1, 0))])
+    pipeline = DCTEPipeline(astar_individual_paths, functools.partial(stage3, alone_first=True), max_rounds=4)
+    result = pipeline.run(scenario, RunContext(agent=None))
+    assert not result.success and "conflicts remain after max_rounds=4" in result.failure
+    connections = [stage.details for stage in result.stages if stage.name == "path_connection"]
+    assert [details.get("returned_to_round") for details in connections] == [None, 1, 1, 1]
+    assert calls == [True, True, False, False]
+
+
+def test_turning_alone_first_off_keeps_every_other_setting_and_stage_3():
+    turned = dcte_module._alone_first_off(functools.partial(replan_jointly, alone_first=True, margin=3))
+    assert turned.func is replan_jointly and turned.keywords == {"alone_first": False, "margin": 3}
+    for replan in (functools.partial(replan_jointly, margin=3), replan_prioritized, replan_jointly):
+        assert dcte_module._alone_first_off(replan) is replan
 
 
 def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):

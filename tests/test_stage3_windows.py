@@ -753,12 +753,17 @@ def head_on_with_crossing():
 
 
 @pytest.mark.parametrize(
-    "case, alone_first, robots",
-    [(corridor, True, 1), (corridor, False, 2), (head_on_with_crossing, True, 2)],
-    ids=["as cheap alone", "not asked", "dearer alone"],
+    "case, alone_first, max_steps, robots",
+    [
+        (corridor, True, 7, [1, 2]),
+        (corridor, False, 7, [2]),
+        (corridor, True, 1, [2]),
+        (head_on_with_crossing, True, None, [2]),
+    ],
+    ids=["as cheap alone", "not asked", "too long alone", "dearer alone"],
 )
 def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_groups(
-    monkeypatch, case, alone_first, robots
+    monkeypatch, case, alone_first, max_steps, robots
 ):
     problem, plan = case()
     envs = []
@@ -771,16 +776,34 @@ def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_gr
         detect_conflicts(plan),
         context,
         alone_first=alone_first,
+        alone_first_max_steps=max_steps,
         max_attempts=1,
         alone_attempts=0,
     )
-    (first,) = replan.report.details["attempts"]
-    assert [env.n_robots for env in envs] == [robots]
-    if robots == 1:
+    attempts = replan.report.details["attempts"]
+    assert [env.n_robots for env in envs] == robots
+    first = attempts[0]
+    if robots[0] == 1:
         assert first["alone"]["window_cost"] <= first["lowest_cost"]
+        assert first["alone"]["fewest_steps"] <= max_steps
+        # it is no joint attempt: the group then trains on the same area, its max_attempts intact
+        joint = attempts[1]
+        assert "alone" not in joint and [joint[key] for key in ("rows", "cols", "t")] == [
+            first[key] for key in ("rows", "cols", "t")
+        ]
+        assert "retry_model" not in joint
         return
-    assert "alone" not in first
-    if alone_first:
+    assert "alone" not in first and len(attempts) == 1
+    split = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
+    alone = split.report.details["attempts"][0]["alone"]
+    if max_steps == 1:
+        # as cheap, but its plan is longer than alone_first_max_steps
+        assert alone["window_cost"] <= first["lowest_cost"] and alone["fewest_steps"] > max_steps
+    elif alone_first:
         # robot 2 has a plan alone there, but the window then costs more than jointly
-        split = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
-        assert split.report.details["attempts"][0]["alone"]["window_cost"] > first["lowest_cost"]
+        assert alone["window_cost"] > first["lowest_cost"]
+
+
+def test_alone_first_max_steps_below_one_is_refused():
+    with pytest.raises(ValueError, match="alone_first_max_steps must be at least 1 or null, got 0"):
+        check_joint_settings(alone_first_max_steps=0)

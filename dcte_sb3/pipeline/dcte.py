@@ -6,7 +6,9 @@
 3. ``replan(problem, plan, group, conflicts, context, round_name=..., replanned=...)`` ->
    :class:`Replan`, the groups of a round side by side in the run's workers (``replanned``: the
    robots the round's other groups replan)
-4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``
+4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``;
+   a round whose plan is one of an earlier round's (``returned_to_round`` in its
+   ``path_connection`` report) turns stage 3's ``alone_first`` off for the rounds after it
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
    stand while the others keep their remaining paths.
@@ -34,7 +36,7 @@ from dcte_sb3.pipeline.cache import (
 )
 from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.individual import IndividualPaths
-from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Plan, StageReport
+from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import Replan, check_joint_settings, replan_jointly
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
@@ -88,6 +90,8 @@ class DCTEPipeline(Pipeline):
         paths = [individual.paths[r] if r in individual.paths else keep.paths[r] for r in range(problem.n_robots)]
         plan = Plan(tuple(paths))
         prefix = round_name.removesuffix("stage1")
+        stage3 = self.replan
+        rounds_of_plans: dict[tuple[Path, ...], int] = {}
         for round_number in range(1, self.max_rounds + 1):
             started = time.perf_counter()
             conflicts = detect_conflicts(plan)
@@ -109,7 +113,7 @@ class DCTEPipeline(Pipeline):
                 return plan, None
             name = f"{prefix}stage3_round{round_number}"
             context.check_deadline(name)
-            replans = self._replan_groups(problem, plan, groups, conflicts, context, name)
+            replans = self._replan_groups(stage3, problem, plan, groups, conflicts, context, name)
             failed = []
             for group, replan in zip(groups, replans):
                 stages.append(replan.report)
@@ -126,19 +130,19 @@ class DCTEPipeline(Pipeline):
             started = time.perf_counter()
             before = plan.sum_of_costs
             plan = remove_needless_waits(plan)
-            stages.append(
-                StageReport(
-                    "path_connection",
-                    time.perf_counter() - started,
-                    details={"round": round_number, "sum_of_costs_before": before, "sum_of_costs": plan.sum_of_costs},
-                )
-            )
+            details = {"round": round_number, "sum_of_costs_before": before, "sum_of_costs": plan.sum_of_costs}
+            earlier = rounds_of_plans.setdefault(tuple(as_path(path) for path in plan.paths), round_number)
+            if earlier != round_number:
+                details["returned_to_round"] = earlier
+                stage3 = _alone_first_off(stage3)
+            stages.append(StageReport("path_connection", time.perf_counter() - started, details=details))
         if detect_conflicts(plan):
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
         return plan, None
 
     def _replan_groups(
         self,
+        replan: Callable[..., Replan],
         problem: PlanningProblem,
         plan: Plan,
         groups: Sequence[Sequence[int]],
@@ -157,7 +161,7 @@ class DCTEPipeline(Pipeline):
         jobs = [
             _GroupJob(
                 index,
-                self.replan,
+                replan,
                 problem,
                 plan,
                 tuple(group),
@@ -188,9 +192,19 @@ class DCTEPipeline(Pipeline):
 
     def _cache_key(self, job: _GroupJob, context: RunContext) -> str:
         agent = OmegaConf.to_container(context.agent) if context.agent is not None else None
-        settings = (describe_callable(self.replan), agent, context.seed)
+        settings = (describe_callable(job.replan), agent, context.seed)
         digest = input_digest(job.problem.grid, job.plan.paths, job.group, job.replanned, *settings)
         return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.group)}_{digest}"
+
+
+def _alone_first_off(replan: Callable[..., Replan]) -> Callable[..., Replan]:
+    """``replan`` without stage 3's ``alone_first``. A robot alone keeps its partner's path,
+    so two partners that cross its route at different times can each be given way to in turn,
+    round after round: on room-32-32-4 at 32 robots one robot alternated between two plans from
+    round 10 to the last (benchmarks/). A joint training moves the partner too."""
+    if getattr(replan, "func", None) is replan_jointly and replan.keywords.get("alone_first"):
+        return functools.partial(replan, alone_first=False)
+    return replan
 
 
 @dataclass(frozen=True)

@@ -220,6 +220,7 @@ def check_joint_settings(
     max_areas: int = 1,
     seeds_per_area: int = 1,
     alone_attempts: int = 0,
+    alone_first_max_steps: int | None = None,
     give_up_steps: int | None = None,
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
@@ -235,6 +236,8 @@ def check_joint_settings(
             raise ValueError(f"{name} must be at least 1, got {value}")
     if alone_attempts < 0:
         raise ValueError(f"alone_attempts must be at least 0, got {alone_attempts}")
+    if alone_first_max_steps is not None and alone_first_max_steps < 1:
+        raise ValueError(f"alone_first_max_steps must be at least 1 or null, got {alone_first_max_steps}")
     if max_attempts < (0 if alone_attempts else 1):
         # with no joint training a group can still be split (alone_attempts), never less
         raise ValueError(f"max_attempts must be at least {0 if alone_attempts else 1}, got {max_attempts}")
@@ -265,6 +268,7 @@ def replan_jointly(
     seeds_per_area: int = 1,
     alone_attempts: int = 1,
     alone_first: bool = False,
+    alone_first_max_steps: int | None = 7,
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     give_up_steps: int | None = 16000,
@@ -303,8 +307,13 @@ def replan_jointly(
         The others keep their paths, so the group's own conflict is settled and any of theirs
         with other robots is the next round's (0: never alone).
     :param alone_first: a group's first training goes to one robot alone (as above) where the
-        area search finds its window plan as cheap as the group's cheapest joint plan, and to
-        the group otherwise; it counts as one of ``max_attempts``.
+        area search finds its window plan as cheap as the group's cheapest joint plan and in at
+        most ``alone_first_max_steps`` steps, and to the group otherwise. It is none of
+        ``max_attempts``: if it learns nothing, the group trains on the same area next.
+    :param alone_first_max_steps: the most steps of the robot alone's plan for ``alone_first``
+        (``None``: any). Alone first solved 372 of 374 windows with plans of up to 7 steps and
+        20 of 26 longer ones in the MovingAI ladders, where a failed training costs a give-up
+        (benchmarks/).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
@@ -362,6 +371,7 @@ def replan_jointly(
         max_areas=max_areas,
         seeds_per_area=seeds_per_area,
         alone_attempts=alone_attempts,
+        alone_first_max_steps=alone_first_max_steps,
         give_up_steps=give_up_steps,
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
@@ -384,6 +394,7 @@ def replan_jointly(
     leave_reward_learned_nothing = False
     # trainings so far, none of which has learned a plan (one that does ends the replanning)
     trainings = alone_trainings = 0
+    alone_first_tried = False
     area_index = seeds_on_area = 0
     splitting = False
     while True:
@@ -430,17 +441,25 @@ def replan_jointly(
                     record["result"] = "no joint plan in this area (exhaustive search): not trained"
                     area_index, seeds_on_area = area_index + 1, 0
                     continue
-            if alone_first and not trainings and record.get("lowest_cost") is not None:
+            if alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
+                alone_first_tried = True
                 candidate = _alone_in_area(
                     problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested
                 )
-                if candidate is not None and candidate.record["window_cost"] <= record["lowest_cost"]:
+                if (
+                    candidate is not None
+                    and candidate.record["window_cost"] <= record["lowest_cost"]
+                    and (alone_first_max_steps is None or candidate.record["fewest_steps"] <= alone_first_max_steps)
+                ):
                     alone = candidate
+        first_alone = alone is not None and not splitting
         # An area without a joint env or plan is left at once, untrained: it is no attempt, and
-        # a new seed would not change it. One that trains gets seeds_per_area attempts.
-        seeds_on_area += 1
-        if seeds_on_area == seeds_per_area:
-            area_index, seeds_on_area = area_index + 1, 0
+        # a new seed would not change it. One that trains gets seeds_per_area attempts; a robot
+        # alone first is none of them, and the group trains on the same area after it.
+        if not first_alone:
+            seeds_on_area += 1
+            if seeds_on_area == seeds_per_area:
+                area_index, seeds_on_area = area_index + 1, 0
         train_area = area
         fewest_steps = record.get("fewest_steps")
         if alone is not None:
@@ -501,7 +520,7 @@ def replan_jointly(
             refine=functools.partial(_judged, probe, rested, drop_needless_waits),
         )
         env_steps += result.env_steps
-        trainings += 1
+        trainings += not first_alone
         alone_trainings += splitting
         record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
         if result.best is None:

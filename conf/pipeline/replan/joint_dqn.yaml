@@ -23,8 +23,13 @@ seeds_per_area: 1
 # took the place of joint retries that would have solved (benchmarks/).
 alone_attempts: 1
 # Train one robot alone first (as above) wherever the area search finds its window plan as
-# cheap as the group's cheapest joint plan; the group otherwise. It counts as an attempt.
+# cheap as the group's cheapest joint plan, in at most alone_first_max_steps steps; the group
+# otherwise. It is no attempt: if it learns nothing, the group trains on the same area next.
+# A run whose plan comes back to an earlier round's turns it off (robots alone giving way in
+# turn to two partners, round after round).
 alone_first: false
+# Alone first solved 372 of 374 windows of up to 7 steps and 20 of 26 longer ones (benchmarks/).
+alone_first_max_steps: 7
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
 # Env steps per robot beyond the first after which an attempt without one solved rollout ends
