@@ -3,9 +3,10 @@
 ``DummyVecEnv.step_wait`` returns ``deepcopy(self.buf_infos)`` so that an env which changes an
 info dict or array after returning it cannot change what the learner already holds. The grid
 envs (:class:`~dcte_sb3.envs.GridWorldEnv` and its subclasses) return a new info dict with new
-arrays at every step and never touch them again, so the copy only costs time: 7 % of a stage-3
-training and of a stage-1 one on the MovingAI maps (cProfile, benchmarks/README.md). This class
-returns the infos themselves; everything else is ``DummyVecEnv``'s.
+arrays at every step and never touch them again, so the copy only costs time: 7 % of stage 3's
+trainings under cProfile, 3 % of their time unprofiled, and no difference beyond the noise in
+whole runs (benchmarks/README.md). This class returns the infos themselves; everything else is
+``DummyVecEnv``'s.
 """
 
 from __future__ import annotations
