@@ -93,6 +93,29 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     return job.robot, path, result.env_steps, result.wall_time_s
 
 
+def learn_one_path(
+    grid: np.ndarray, start: Cell, goal: Cell, shortest: int, context: RunContext, seed: int, name: str
+) -> tuple[Path | None, int, float]:
+    """One robot's greedy path learned alone on ``grid``, as stage 1 learns it, in this process:
+    the path (``None`` if none was learned), the env steps and the seconds it trained."""
+    job = _RobotJob(
+        grid=grid,
+        start=start,
+        goal=goal,
+        shortest=shortest,
+        robot=0,
+        agent=context.agent,
+        seed=seed,
+        tensorboard_log=context.tensorboard_dir,
+        tb_log_name=name,
+        model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+        progress_bar=False,
+        deadline=context.deadline,
+    )
+    _, path, steps, seconds = _learn_one(job)
+    return path, steps, seconds
+
+
 def _cache_key(job: _RobotJob, round_name: str) -> str:
     digest = input_digest(job.grid, job.start, job.goal, job.seed, OmegaConf.to_container(job.agent))
     return f"{round_name}_robot{job.robot + 1}_{digest}"

@@ -45,13 +45,14 @@ from dcte_sb3.envs.search import (
     lowest_sum_of_costs,
 )
 from dcte_sb3.pipeline.astar import space_time_astar
-from dcte_sb3.pipeline.individual import robot_seed
+from dcte_sb3.pipeline.individual import learn_one_path, robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.splice import revisit_cuts
 from dcte_sb3.rl.agent import joint_agent, model_changes, model_factory
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.world.grid import UNREACHABLE, Cell, distance_map
 
 STAGE = "joint_replanning"
 ConfirmedAs = Literal["reservations", "static", "both"]
@@ -274,6 +275,7 @@ def replan_jointly(
     give_up_steps: int | None = 16000,
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
+    reroute_around_rest: bool = False,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
@@ -326,6 +328,15 @@ def replan_jointly(
         search proves to hold no joint plan is a failed attempt without training, and a training
         stops once its greedy plan is as cheap as the area's cheapest (``False``: train on every
         area, and stop at the sum of the robots' shortest paths at best, as before).
+    :param reroute_around_rest: where the first area with a joint plan has none as cheap that
+        keeps the group's robots resting on their goals there (``resting_robots_stay``), first
+        train each other robot of the group alone on the whole map, from a step of its path to
+        its goal, with the goals of the robots resting by then blocked, as stage 1 trains
+        (:func:`reroute_passers`; the attempt record's ``reroute``); if every such robot learns a
+        way and together they add fewer steps to the plan than the area's cheapest plan would,
+        those ways replace the rest of their paths and the resting robots keep their goals. A
+        resting robot's step aside costs every step of its rest, while a way through another
+        door of a room often costs a few (benchmarks/). Needs ``search_areas``.
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
@@ -395,6 +406,7 @@ def replan_jointly(
     # trainings so far, none of which has learned a plan (one that does ends the replanning)
     trainings = alone_trainings = 0
     alone_first_tried = False
+    reroute_tried = not (reroute_around_rest and search_areas)
     area_index = seeds_on_area = 0
     splitting = False
     while True:
@@ -441,6 +453,17 @@ def replan_jointly(
                     record["result"] = "no joint plan in this area (exhaustive search): not trained"
                     area_index, seeds_on_area = area_index + 1, 0
                     continue
+            if not reroute_tried and record.get("resting_robots_stay") is False:
+                reroute_tried = True
+                rerouted = reroute_passers(
+                    problem, plan, area, rested, window_extra(plan, area, lowest_cost), context, round_name
+                )
+                record["reroute"] = rerouted.record
+                env_steps += rerouted.env_steps
+                if rerouted.replan is not None:
+                    record["result"] = "not trained: rerouted around the resting robots"
+                    report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
+                    return replace(rerouted.replan, report=report)
             if alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
                 alone_first_tried = True
                 candidate = _alone_in_area(
@@ -540,6 +563,103 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(train_area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+def window_extra(plan: Plan, area: CollisionArea, window_cost: int) -> int:
+    """What a window plan of ``area`` costing ``window_cost`` adds to the whole plan's sum of
+    costs: its cost less that of the robots' current segments there (:func:`_segment_cost`)."""
+    current = sum(_segment_cost(plan, robot, area.t_start, end, 0) for robot, end in zip(area.robots, area.robot_ends))
+    return window_cost - current
+
+
+@dataclass(frozen=True)
+class _Rerouted:
+    """What :func:`reroute_passers` found: the new paths as a replan (``None``: keep to the
+    area), the env steps it trained, and its attempt record."""
+
+    replan: Replan | None
+    env_steps: int
+    record: dict[str, Any]
+
+
+def reroute_passers(
+    problem: PlanningProblem,
+    plan: Plan,
+    area: CollisionArea,
+    rested: Sequence[int],
+    window_extra_steps: int,
+    context: RunContext,
+    round_name: str,
+) -> _Rerouted:
+    """Each robot of ``area`` that has not rested on its goal (``rested``) learns a new way alone,
+    as in stage 1, to its goal on the grid with the goals of every other robot that rests on it
+    by ``area.t_start`` blocked; the ways are kept if all are learned and add fewer steps to
+    their robots' costs than ``window_extra_steps`` (what the area's cheapest plan adds). A way
+    leaves the current paths at the latest step up to ``t_start`` from which the shortest way
+    round arrives soonest (:func:`_leaving_step`), so the paths keep what they can of the
+    conflicts settled before; the new ways' conflicts are the next round's, like any segment's."""
+    passers = [robot for robot, rest in zip(area.robots, rested) if not rest]
+    costs = plan.costs
+    blocked = problem.grid.copy()
+    resting = [robot for robot in range(plan.n_robots) if robot not in passers and costs[robot] <= area.t_start]
+    for robot in resting:
+        blocked[problem.goals[robot]] = True
+    for robot in passers:
+        blocked[problem.goals[robot]] = False
+    t_start = min(_leaving_step(plan, robot, blocked, problem.goals[robot], area.t_start) for robot in passers)
+    entries = [plan.position(robot, t_start) for robot in passers]
+    for entry in entries:
+        blocked[entry] = False
+    record: dict[str, Any] = {
+        "robots": [robot + 1 for robot in passers],
+        "blocked_goals_of": [robot + 1 for robot in resting],
+        "area_extra": int(window_extra_steps),
+        "t_start": t_start,
+    }
+    ways: list[Path] = []
+    env_steps = 0
+    for robot, entry in zip(passers, entries):
+        goal = problem.goals[robot]
+        shortest = int(distance_map(blocked, goal)[entry])
+        if shortest == UNREACHABLE:
+            record["result"] = f"robot {robot + 1} has no way to its goal around the resting robots: not trained"
+            return _Rerouted(None, env_steps, record)
+        way: Path | None = (entry,)
+        if shortest:
+            seed = robot_seed(context.seed, zlib.crc32(f"{round_name}/{robot}/reroute".encode()))
+            name = f"{round_name}_robot{robot + 1}_reroute"
+            way, steps, _ = learn_one_path(blocked, entry, goal, shortest, context, seed, name)
+            env_steps += steps
+        if way is None:
+            record |= {"env_steps": env_steps, "result": f"robot {robot + 1} learned no way around them"}
+            return _Rerouted(None, env_steps, record)
+        ways.append(way)
+    added = sum(t_start + len(way) - 1 - costs[robot] for robot, way in zip(passers, ways))
+    record |= {"env_steps": env_steps, "extra": int(added)}
+    if added >= window_extra_steps:
+        record["result"] = f"kept to the area: ways around them add {added} steps, its plan {window_extra_steps}"
+        return _Rerouted(None, env_steps, record)
+    record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"
+    # the window runs until every passer is on its goal, on the new way and on the old path
+    t_end = max(max(t_start + len(way), len(plan.paths[robot])) for robot, way in zip(passers, ways)) - 1
+    whole = CollisionArea(
+        tuple(passers), (0, problem.grid.shape[0]), (0, problem.grid.shape[1]), t_start, t_end, area.conflict_cells
+    )
+    segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
+    return _Rerouted(Replan(whole, segments, StageReport(STAGE, 0.0, env_steps, True, {})), env_steps, record)
+
+
+def _leaving_step(plan: Plan, robot: int, blocked: np.ndarray, goal: Cell, latest: int) -> int:
+    """The latest step up to ``latest`` from whose cell on ``robot``'s path the shortest way to
+    ``goal`` on ``blocked`` arrives soonest (``latest`` if none has a way): the longer the robot
+    keeps to its path towards a blocked cell, the longer its way round may be."""
+    distances = distance_map(blocked, goal)
+    arrivals = [
+        (t + int(distances[plan.position(robot, t)]), -t)
+        for t in range(latest + 1)
+        if distances[plan.position(robot, t)] != UNREACHABLE
+    ]
+    return -min(arrivals)[1] if arrivals else latest
 
 
 @dataclass(frozen=True)

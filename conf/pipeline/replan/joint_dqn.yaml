@@ -48,6 +48,11 @@ max_conflict_steps: 4
 # whole training (13.6 s on a 3 x 5 window in a maze-32-32-2 ladder run), and a training stops
 # once its greedy plan is as cheap as the area's cheapest. It never plans.
 search_areas: true
+# Where the first area's cheapest plan moves a robot off the goal it rested on (its arrival anew
+# costs every step of the rest), first train the group's other robots alone on the whole map,
+# as stage 1 does, with the resting robots' goals blocked; their new paths are kept if they add
+# fewer steps than the area's plan would (false: the area only).
+reroute_around_rest: false
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
