@@ -894,3 +894,28 @@ def test_a_negative_window_extra_is_what_the_plan_gains():
     current += replan_module._segment_cost(plan, 1, area.t_start, area.robot_ends[1], 0)
     assert replan_module.window_extra(plan, area, current) == 0
     assert replan_module.window_extra(plan, area, current - 2) == -2
+
+
+# A third robot comes up through the other door (at t = 2) and stays above the wall: robot 2's
+# way round meets it there, where its current path meets no robot but robot 1.
+UP_THROUGH_THE_OTHER_DOOR = ((2, 6), (2, 5), (1, 5), (0, 5), (0, 4))
+
+
+@pytest.mark.parametrize("allowed", [True, False])
+def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch, allowed):
+    plan = Plan((IN_THE_DOOR, THROUGH_THE_DOOR, UP_THROUGH_THE_OTHER_DOOR))
+    problem = PlanningProblem(DOORS, tuple(path[0] for path in plan.paths), tuple(path[-1] for path in plan.paths))
+    conflicts = detect_conflicts(plan)
+    assert [(c.robots, c.t) for c in conflicts] == [((0, 1), 11)]
+    area = collision_area(problem, plan, (0, 1), conflicts, margin=2)
+    monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
+    context = RunContext(agent=agent(), seed=0)
+    found = replan_module.reroute_passers(
+        problem, plan, area, (7, 0), 12, context, "stage3", more_partners_allowed=allowed
+    )
+    assert found.record["blocked_goals_of"] == [1, 3]
+    if allowed:
+        assert found.replan is not None and "partners" not in found.record
+    else:
+        assert found.replan is None and found.record["partners"] == [[], [3]]
+        assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0"

@@ -45,10 +45,11 @@ from dcte_sb3.envs.search import (
     lowest_sum_of_costs,
 )
 from dcte_sb3.pipeline.astar import space_time_astar
+from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.individual import learn_one_path, robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.splice import revisit_cuts
+from dcte_sb3.pipeline.splice import revisit_cuts, splice_paths
 from dcte_sb3.rl.agent import joint_agent, model_changes, model_factory
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import train_on_grid
@@ -276,6 +277,7 @@ def replan_jointly(
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
     reroute_around_rest: bool = False,
+    reroute_more_partners: bool = True,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
@@ -337,6 +339,9 @@ def replan_jointly(
         those ways replace the rest of their paths and the resting robots keep their goals. A
         resting robot's step aside costs every step of its rest, while a way through another
         door of a room often costs a few (benchmarks/). Needs ``search_areas``.
+    :param reroute_more_partners: keep ways round (``reroute_around_rest``) that are in conflict
+        with more robots than the current paths are, the group aside (``False``: do not; the
+        record's ``partners`` lists both).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
@@ -456,7 +461,14 @@ def replan_jointly(
             if not reroute_tried and record.get("resting_robots_stay") is False:
                 reroute_tried = True
                 rerouted = reroute_passers(
-                    problem, plan, area, rested, window_extra(plan, area, lowest_cost), context, round_name
+                    problem,
+                    plan,
+                    area,
+                    rested,
+                    window_extra(plan, area, lowest_cost),
+                    context,
+                    round_name,
+                    more_partners_allowed=reroute_more_partners,
                 )
                 record["reroute"] = rerouted.record
                 env_steps += rerouted.env_steps
@@ -590,6 +602,7 @@ def reroute_passers(
     window_extra_steps: int,
     context: RunContext,
     round_name: str,
+    more_partners_allowed: bool = True,
 ) -> _Rerouted:
     """Each robot of ``area`` that has not rested on its goal (``rested``) learns a new way alone,
     as in stage 1, to its goal on the grid with the goals of every other robot that rests on it
@@ -597,7 +610,9 @@ def reroute_passers(
     their robots' costs than ``window_extra_steps`` (what the area's cheapest plan adds). A way
     leaves the current paths at the latest step up to ``t_start`` from which the shortest way
     round arrives soonest (:func:`_leaving_step`), so the paths keep what they can of the
-    conflicts settled before; the new ways' conflicts are the next round's, like any segment's."""
+    conflicts settled before; the new ways' conflicts are the next round's, like any segment's.
+    Unless ``more_partners_allowed``, ways in conflict with more robots than the passers' current
+    paths are (the group aside) are not kept either."""
     passers = [robot for robot, rest in zip(area.robots, rested) if not rest]
     costs = plan.costs
     blocked = problem.grid.copy()
@@ -639,14 +654,27 @@ def reroute_passers(
     if added >= window_extra_steps:
         record["result"] = f"kept to the area: ways around them add {added} steps, its plan {window_extra_steps}"
         return _Rerouted(None, env_steps, record)
-    record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"
     # the window runs until every passer is on its goal, on the new way and on the old path
     t_end = max(max(t_start + len(way), len(plan.paths[robot])) for robot, way in zip(passers, ways)) - 1
     whole = CollisionArea(
         tuple(passers), (0, problem.grid.shape[0]), (0, problem.grid.shape[1]), t_start, t_end, area.conflict_cells
     )
     segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
+    if not more_partners_allowed:
+        before = _partners_of(plan, passers) - set(area.robots)
+        after = _partners_of(splice_paths(plan, whole.robots, t_start, t_end, segments), passers)
+        record["partners"] = [sorted(robot + 1 for robot in before), sorted(robot + 1 for robot in after)]
+        if len(after) > len(before):
+            record["result"] = f"kept to the area: the ways meet {len(after)} other robots, the paths {len(before)}"
+            return _Rerouted(None, env_steps, record)
+    record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"
     return _Rerouted(Replan(whole, segments, StageReport(STAGE, 0.0, env_steps, True, {})), env_steps, record)
+
+
+def _partners_of(plan: Plan, robots: Sequence[int]) -> set[int]:
+    """The robots in conflict with any of ``robots`` in ``plan``, ``robots`` aside."""
+    members = set(robots)
+    return {r for c in detect_conflicts(plan) if members & set(c.robots) for r in c.robots} - members
 
 
 def _leaving_step(plan: Plan, robot: int, blocked: np.ndarray, goal: Cell, latest: int) -> int:

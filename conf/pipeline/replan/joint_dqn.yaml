@@ -53,6 +53,8 @@ search_areas: true
 # as stage 1 does, with the resting robots' goals blocked; their new paths are kept if they add
 # fewer steps than the area's plan would (false: the area only).
 reroute_around_rest: false
+# Keep such ways also where they are in conflict with more robots than the current paths are.
+reroute_more_partners: true
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
