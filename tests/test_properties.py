@@ -107,13 +107,23 @@ LEARNED_STAGE_1 = {
 }
 
 
+# stage 3's defaults, and ways round a resting robot kept whatever other robots they meet
+LEARNED_STAGE_3 = {"joint": {}, "rerouted, more partners": {"reroute_more_partners": True}}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("stage_1", LEARNED_STAGE_1)
+@pytest.mark.parametrize(
+    "stage_1, stage_3", [("per_dqn", "joint"), ("shared_policy", "joint"), ("per_dqn", "rerouted, more partners")]
+)
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(scenario=scenarios(max_side=5, max_robots=3))
-def test_every_success_the_learned_dcte_stages_report_passes_the_validator(tmp_path_factory, stage_1, scenario):
+def test_every_success_the_learned_dcte_stages_report_passes_the_validator(
+    tmp_path_factory, stage_1, stage_3, scenario
+):
     plan_individually = LEARNED_STAGE_1[stage_1](tmp_path_factory.mktemp("policies"))
-    pipeline = DCTEPipeline(plan_individually, functools.partial(replan_jointly, max_attempts=1))
+    pipeline = DCTEPipeline(
+        plan_individually, functools.partial(replan_jointly, max_attempts=1, **LEARNED_STAGE_3[stage_3])
+    )
     result = pipeline.run(scenario, _learned_context())
     if result.success:
         assert independent_check(scenario, result.plan.paths)

@@ -276,8 +276,8 @@ def replan_jointly(
     give_up_steps: int | None = 16000,
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
-    reroute_around_rest: bool = False,
-    reroute_more_partners: bool = True,
+    reroute_around_rest: bool = True,
+    reroute_more_partners: bool = False,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
@@ -337,11 +337,14 @@ def replan_jointly(
         (:func:`reroute_passers`; the attempt record's ``reroute``); if every such robot learns a
         way and together they add fewer steps to the plan than the area's cheapest plan would,
         those ways replace the rest of their paths and the resting robots keep their goals. A
-        resting robot's step aside costs every step of its rest, while a way through another
-        door of a room often costs a few (benchmarks/). Needs ``search_areas``.
-    :param reroute_more_partners: keep ways round (``reroute_around_rest``) that are in conflict
-        with more robots than the current paths are, the group aside (``False``: do not; the
-        record's ``partners`` lists both).
+        resting robot's step aside costs every step of its rest, while in a room map a way
+        through another door often costs a few: on room-32-32-4 the sum of costs went from 1.080
+        to 1.040 times the lower bound at 16 robots, and from 1.173 to 1.143 at 32
+        (benchmarks/; ``False``: the area only). Needs ``search_areas``.
+    :param reroute_more_partners: keep such ways also where they are in conflict with more robots
+        than the current paths are, the group aside (the record's ``partners`` lists both). At
+        32 robots those new conflicts took more rounds than 180 s held (0 of 5 runs solved
+        against 4 of 5), so by default (``False``) they are not kept.
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of

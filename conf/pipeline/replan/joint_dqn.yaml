@@ -50,11 +50,14 @@ max_conflict_steps: 4
 search_areas: true
 # Where the first area's cheapest plan moves a robot off the goal it rested on (its arrival anew
 # costs every step of the rest), first train the group's other robots alone on the whole map,
-# as stage 1 does, with the resting robots' goals blocked; their new paths are kept if they add
-# fewer steps than the area's plan would (false: the area only).
-reroute_around_rest: false
-# Keep such ways also where they are in conflict with more robots than the current paths are.
-reroute_more_partners: true
+# as stage 1 does, with the resting robots' goals blocked; their new ways are kept if they add
+# fewer steps than the area's plan would. On room-32-32-4 the sum of costs went from 1.080 to
+# 1.040 times the lower bound at 16 robots and from 1.173 to 1.143 at 32; in mazes there is
+# rarely a way round, and plans stay as they were (benchmarks/). false: the area only.
+reroute_around_rest: true
+# Keep such ways also where they meet more robots than the current paths do: at 32 robots the
+# new conflicts took more rounds than 180 s held (0 of 5 runs solved against 4 of 5).
+reroute_more_partners: false
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
