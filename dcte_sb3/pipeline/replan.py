@@ -664,20 +664,15 @@ def reroute_passers(
     )
     segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
     if not more_partners_allowed:
-        before = _partners_of(plan, passers) - set(area.robots)
-        after = _partners_of(splice_paths(plan, whole.robots, t_start, t_end, segments), passers)
+        before = set(conflict_partners(passers, detect_conflicts(plan))) - set(area.robots)
+        rerouted = splice_paths(plan, whole.robots, t_start, t_end, segments)
+        after = set(conflict_partners(passers, detect_conflicts(rerouted)))
         record["partners"] = [sorted(robot + 1 for robot in before), sorted(robot + 1 for robot in after)]
         if len(after) > len(before):
             record["result"] = f"kept to the area: the ways meet {len(after)} other robots, the paths {len(before)}"
             return _Rerouted(None, env_steps, record)
     record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"
     return _Rerouted(Replan(whole, segments, StageReport(STAGE, 0.0, env_steps, True, {})), env_steps, record)
-
-
-def _partners_of(plan: Plan, robots: Sequence[int]) -> set[int]:
-    """The robots in conflict with any of ``robots`` in ``plan``, ``robots`` aside."""
-    members = set(robots)
-    return {r for c in detect_conflicts(plan) if members & set(c.robots) for r in c.robots} - members
 
 
 def _leaving_step(plan: Plan, robot: int, blocked: np.ndarray, goal: Cell, latest: int) -> int:
