@@ -93,25 +93,40 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     return job.robot, path, result.env_steps, result.wall_time_s
 
 
-def learn_one_path(
-    grid: np.ndarray, start: Cell, goal: Cell, shortest: int, context: RunContext, seed: int, name: str
-) -> tuple[Path | None, int, float]:
-    """One robot's greedy path learned alone on ``grid``, as stage 1 learns it, in this process:
-    the path (``None`` if none was learned), the env steps and the seconds it trained."""
-    job = _RobotJob(
+def _robot_job(
+    grid: np.ndarray,
+    start: Cell,
+    goal: Cell,
+    shortest: int,
+    robot: int,
+    context: RunContext,
+    seed: int,
+    name: str,
+    progress_bar: bool,
+) -> _RobotJob:
+    """One robot's training job with the run's agent, logs, models directory and deadline."""
+    return _RobotJob(
         grid=grid,
         start=start,
         goal=goal,
         shortest=shortest,
-        robot=0,
+        robot=robot,
         agent=context.agent,
         seed=seed,
         tensorboard_log=context.tensorboard_dir,
         tb_log_name=name,
         model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
-        progress_bar=False,
+        progress_bar=progress_bar,
         deadline=context.deadline,
     )
+
+
+def learn_one_path(
+    grid: np.ndarray, start: Cell, goal: Cell, shortest: int, context: RunContext, seed: int, name: str
+) -> tuple[Path | None, int, float]:
+    """One robot's greedy path learned alone on ``grid``, as stage 1 learns it, in this process:
+    the path (``None`` if none was learned), the env steps and the seconds it trained."""
+    job = _robot_job(grid, start, goal, shortest, 0, context, seed, name, progress_bar=False)
     _, path, steps, seconds = _learn_one(job)
     return path, steps, seconds
 
@@ -134,19 +149,16 @@ def learn_individual_paths(
             continue
         name = f"{round_name}_robot{robot + 1}"
         jobs.append(
-            _RobotJob(
-                grid=problem.grid,
-                start=problem.starts[robot],
-                goal=problem.goals[robot],
-                shortest=int(distance_map(problem.grid, problem.goals[robot])[problem.starts[robot]]),
-                robot=robot,
-                agent=context.agent,
-                seed=robot_seed(context.seed, robot),
-                tensorboard_log=context.tensorboard_dir,
-                tb_log_name=name,
-                model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+            _robot_job(
+                problem.grid,
+                problem.starts[robot],
+                problem.goals[robot],
+                int(distance_map(problem.grid, problem.goals[robot])[problem.starts[robot]]),
+                robot,
+                context,
+                robot_seed(context.seed, robot),
+                name,
                 progress_bar=context.progress_bar and context.workers.runs_in_process,
-                deadline=context.deadline,
             )
         )
     results = []
