@@ -108,7 +108,7 @@ LEARNED_STAGE_1 = {
 
 
 # stage 3's defaults, and ways round a resting robot kept whatever other robots they meet
-LEARNED_STAGE_3 = {"joint": {}, "rerouted, more partners": {"reroute_more_partners": True}}
+LEARNED_STAGE_3 = {"joint": {}, "rerouted, more partners": {"reroute_more_partners": None}}
 
 
 @pytest.mark.slow

@@ -395,6 +395,12 @@ def test_a_negative_patience_above_the_lowest_cost_is_refused():
         check_joint_settings(patience_above_lowest=-1)
 
 
+@pytest.mark.parametrize("count", [True, -1])
+def test_stage3_refuses_a_number_of_more_partners_that_is_no_count(count):
+    with pytest.raises(ValueError, match=f"reroute_more_partners must be a number of robots .*, got {count}"):
+        check_joint_settings(reroute_more_partners=count)
+
+
 def test_a_reward_for_stepping_off_a_rested_goal_is_refused():
     with pytest.raises(ValueError, match="rested_leave_reward must be at most 0, got 0.5"):
         check_joint_settings(rested_leave_reward=0.5)
@@ -901,7 +907,7 @@ def test_a_negative_window_extra_is_what_the_plan_gains():
 UP_THROUGH_THE_OTHER_DOOR = ((2, 6), (2, 5), (1, 5), (0, 5), (0, 4))
 
 
-@pytest.mark.parametrize("allowed", [True, False])
+@pytest.mark.parametrize("allowed", [None, 1, 0])
 def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch, allowed):
     plan = Plan((IN_THE_DOOR, THROUGH_THE_DOOR, UP_THROUGH_THE_OTHER_DOOR))
     problem = PlanningProblem(DOORS, tuple(path[0] for path in plan.paths), tuple(path[-1] for path in plan.paths))
@@ -910,12 +916,12 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
     area = collision_area(problem, plan, (0, 1), conflicts, margin=2)
     monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
     context = RunContext(agent=agent(), seed=0)
-    found = replan_module.reroute_passers(
-        problem, plan, area, (7, 0), 12, context, "stage3", more_partners_allowed=allowed
-    )
+    found = replan_module.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=allowed)
     assert found.record["blocked_goals_of"] == [1, 3]
-    if allowed:
+    if allowed is None:
         assert found.replan is not None and "partners" not in found.record
+    elif allowed:
+        assert found.replan is not None and found.record["partners"] == [[], [3]]
     else:
         assert found.replan is None and found.record["partners"] == [[], [3]]
         assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0"

@@ -227,6 +227,7 @@ def check_joint_settings(
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
+    reroute_more_partners: int | None = 0,
     retry_model: Any = None,
     **_other: Any,
 ) -> None:
@@ -252,6 +253,11 @@ def check_joint_settings(
     if rested_leave_reward > 0:
         # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
         raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
+    if isinstance(reroute_more_partners, bool) or (reroute_more_partners is not None and reroute_more_partners < 0):
+        # a count since a yes/no kept too few or too many ways (benchmarks/)
+        raise ValueError(
+            f"reroute_more_partners must be a number of robots (0: none, null: any), got {reroute_more_partners!r}"
+        )
     if retry_model is not None and not isinstance(retry_model, Mapping):
         raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
 
@@ -277,7 +283,7 @@ def replan_jointly(
     max_conflict_steps: int | None = 4,
     search_areas: bool = True,
     reroute_around_rest: bool = True,
-    reroute_more_partners: bool = False,
+    reroute_more_partners: int | None = 1,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
@@ -341,10 +347,12 @@ def replan_jointly(
         through another door often costs a few: on room-32-32-4 the sum of costs went from 1.080
         to 1.040 times the lower bound at 16 robots, and from 1.173 to 1.143 at 32
         (benchmarks/; ``False``: the area only). Needs ``search_areas``.
-    :param reroute_more_partners: keep such ways also where they are in conflict with more robots
-        than the current paths are, the group aside (the record's ``partners`` lists both). At
-        32 robots those new conflicts took more rounds than 180 s held (0 of 5 runs solved
-        against 4 of 5), so by default (``False``) they are not kept.
+    :param reroute_more_partners: how many more robots than the current paths (the group
+        aside) such ways may be in conflict with and still be kept (the record's ``partners``
+        lists both; ``None``: any). Kept whatever they met, their new conflicts took more rounds
+        than 180 s held at 32 robots (0 of 5 runs solved against 4 of 5); with 0, 17 of 36 ways
+        were refused there; with 1 (the default) the sum of costs went from 1.143 to 1.120
+        times the lower bound (benchmarks/).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
@@ -395,6 +403,7 @@ def replan_jointly(
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
         rested_leave_reward=rested_leave_reward,
+        reroute_more_partners=reroute_more_partners,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -471,7 +480,7 @@ def replan_jointly(
                     window_extra(plan, area, lowest_cost),
                     context,
                     round_name,
-                    more_partners_allowed=reroute_more_partners,
+                    more_partners=reroute_more_partners,
                 )
                 record["reroute"] = rerouted.record
                 env_steps += rerouted.env_steps
@@ -605,7 +614,7 @@ def reroute_passers(
     window_extra_steps: int,
     context: RunContext,
     round_name: str,
-    more_partners_allowed: bool = True,
+    more_partners: int | None = None,
 ) -> _Rerouted:
     """Each robot of ``area`` that has not rested on its goal (``rested``) learns a new way alone,
     as in stage 1, to its goal on the grid with the goals of every other robot that rests on it
@@ -614,8 +623,8 @@ def reroute_passers(
     leaves the current paths at the latest step up to ``t_start`` from which the shortest way
     round arrives soonest (:func:`_leaving_step`), so the paths keep what they can of the
     conflicts settled before; the new ways' conflicts are the next round's, like any segment's.
-    Unless ``more_partners_allowed``, ways in conflict with more robots than the passers' current
-    paths are (the group aside) are not kept either."""
+    Ways in conflict with more than ``more_partners`` robots beyond those the passers' current
+    paths are in conflict with (the group aside) are not kept either (``None``: any)."""
     passers = [robot for robot, rest in zip(area.robots, rested) if not rest]
     costs = plan.costs
     blocked = problem.grid.copy()
@@ -663,12 +672,12 @@ def reroute_passers(
         tuple(passers), (0, problem.grid.shape[0]), (0, problem.grid.shape[1]), t_start, t_end, area.conflict_cells
     )
     segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
-    if not more_partners_allowed:
+    if more_partners is not None:
         before = set(conflict_partners(passers, detect_conflicts(plan))) - set(area.robots)
         rerouted = splice_paths(plan, whole.robots, t_start, t_end, segments)
         after = set(conflict_partners(passers, detect_conflicts(rerouted)))
         record["partners"] = [sorted(robot + 1 for robot in before), sorted(robot + 1 for robot in after)]
-        if len(after) > len(before):
+        if len(after) > len(before) + more_partners:
             record["result"] = f"kept to the area: the ways meet {len(after)} other robots, the paths {len(before)}"
             return _Rerouted(None, env_steps, record)
     record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"

@@ -55,9 +55,11 @@ search_areas: true
 # 1.040 times the lower bound at 16 robots and from 1.173 to 1.143 at 32; in mazes there is
 # rarely a way round, and plans stay as they were (benchmarks/). false: the area only.
 reroute_around_rest: true
-# Keep such ways also where they meet more robots than the current paths do: at 32 robots the
-# new conflicts took more rounds than 180 s held (0 of 5 runs solved against 4 of 5).
-reroute_more_partners: false
+# How many more robots than the current paths such a way may meet and still be kept (null: any).
+# At 32 robots on room-32-32-4: with 0, 17 of 36 ways were refused and the plans cost 1.143 x
+# the lower bound; with 1, 1.120, the same 4 of 5 runs solved within 180 s; with 2, 3 of 5 (one
+# out of max_rounds); with any, 0 of 5: the new conflicts took more rounds (benchmarks/).
+reroute_more_partners: 1
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
