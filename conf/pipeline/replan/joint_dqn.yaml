@@ -52,13 +52,15 @@ search_areas: true
 # costs every step of the rest), first train the group's other robots alone on the whole map,
 # as stage 1 does, with the resting robots' goals blocked; their new ways are kept if they add
 # fewer steps than the area's plan would. On room-32-32-4 the sum of costs went from 1.080 to
-# 1.040 times the lower bound at 16 robots and from 1.173 to 1.143 at 32; in mazes there is
-# rarely a way round, and plans stay as they were (benchmarks/). false: the area only.
+# 1.040 times the lower bound at 16 robots and from 1.173 to 1.143 at 32 (no more partners
+# allowed, below; 1.034 and 1.120 with one); in mazes there is rarely a way round, and plans
+# stay as they were (benchmarks/). false: the area only.
 reroute_around_rest: true
 # How many more robots than the current paths such a way may meet and still be kept (null: any).
 # At 32 robots on room-32-32-4: with 0, 17 of 36 ways were refused and the plans cost 1.143 x
-# the lower bound; with 1, 1.120, the same 4 of 5 runs solved within 180 s; with 2, 3 of 5 (one
-# out of max_rounds); with any, 0 of 5: the new conflicts took more rounds (benchmarks/).
+# the lower bound; with 1, 1.120, the same 4 of 5 runs solved within 180 s (at seed 1 3 of 5
+# with both, given the time); with 2, 3 of 5 (one out of max_rounds); with any, 0 of 5: the new
+# conflicts took more rounds (benchmarks/).
 reroute_more_partners: 1
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
