@@ -924,4 +924,4 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
         assert found.replan is not None and found.record["partners"] == [[], [3]]
     else:
         assert found.replan is None and found.record["partners"] == [[], [3]]
-        assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0"
+        assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0 (0 more allowed)"

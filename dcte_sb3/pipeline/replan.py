@@ -678,7 +678,10 @@ def reroute_passers(
         after = set(conflict_partners(passers, detect_conflicts(rerouted)))
         record["partners"] = [sorted(robot + 1 for robot in before), sorted(robot + 1 for robot in after)]
         if len(after) > len(before) + more_partners:
-            record["result"] = f"kept to the area: the ways meet {len(after)} other robots, the paths {len(before)}"
+            record["result"] = (
+                f"kept to the area: the ways meet {len(after)} other robots, the paths {len(before)}"
+                f" ({more_partners} more allowed)"
+            )
             return _Rerouted(None, env_steps, record)
     record["result"] = f"rerouted: {added} steps more against the area's {window_extra_steps}"
     return _Rerouted(Replan(whole, segments, StageReport(STAGE, 0.0, env_steps, True, {})), env_steps, record)
