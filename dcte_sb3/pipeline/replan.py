@@ -345,8 +345,8 @@ def replan_jointly(
         those ways replace the rest of their paths and the resting robots keep their goals. A
         resting robot's step aside costs every step of its rest, while in a room map a way
         through another door often costs a few: on room-32-32-4 the sum of costs went from 1.080
-        to 1.040 times the lower bound at 16 robots, and from 1.173 to 1.143 at 32
-        (benchmarks/; ``False``: the area only). Needs ``search_areas``.
+        to 1.040 times the lower bound at 16 robots, and from 1.173 to 1.143 at 32, with no
+        more partners allowed (benchmarks/; ``False``: the area only). Needs ``search_areas``.
     :param reroute_more_partners: how many more robots than the current paths (the group
         aside) such ways may be in conflict with and still be kept (the record's ``partners``
         lists both; ``None``: any). Kept whatever they met, their new conflicts took more rounds
