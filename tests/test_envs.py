@@ -293,6 +293,25 @@ def test_reservations_from_paths_block_swaps_and_parked_robots():
     assert reward == -1.0 and terminated
 
 
+@pytest.mark.parametrize("terminate_on_hit", [False, True])
+def test_a_reservation_that_runs_into_the_robot_ends_the_episode_only_if_asked(terminate_on_hit):
+    confirmed = [[(0, 3), (0, 2), (0, 1)]]  # a confirmed robot going left along row 0, to (0, 1) at t = 2
+    reservations = SpaceTimeReservations.from_paths(confirmed, (3, 4))
+    options = {"reservations": reservations, "terminate_on_collision": False, "terminate_on_hit": terminate_on_hit}
+    grid = np.zeros((3, 4), dtype=bool)
+    env = JointActionGridEnv(grid, [(0, 1)], [(2, 3)], **options)
+    env.reset(seed=0)
+    assert env.step(STOP)[1:3] == (0.0, False)
+    _, reward, terminated, _, info = env.step(STOP)  # it arrives in the robot's cell
+    assert reward == -1.0 and info["collided"].tolist() == [True] and terminated == terminate_on_hit
+    # a move into a cell it takes is undone, and that is all: the robot waits where it was
+    blocked = JointActionGridEnv(grid, [(1, 1)], [(2, 3)], **options)
+    blocked.reset(seed=0)
+    blocked.step(STOP)
+    _, reward, terminated, _, info = blocked.step(UP)
+    assert reward == -1.0 and not terminated and blocked.positions.tolist() == [[1, 1]]
+
+
 def test_start_time_aligns_with_reservations():
     reservations = SpaceTimeReservations.from_cells([(6, (0, 1))], (3, 4))
     assert single(reservations=reservations, start_time=5).step(RIGHT)[1] == -1.0

@@ -59,6 +59,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         time_feature: bool = False,
         max_episode_steps: int | None = None,
         terminate_on_collision: bool = True,
+        terminate_on_hit: bool = False,
         park_at_goal: bool = True,
         reward_shaping: bool = False,
         shaping_gamma: float = 1.0,
@@ -107,6 +108,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
         self.max_episode_steps = int(max_episode_steps)
         self.terminate_on_collision = terminate_on_collision
+        self.terminate_on_hit = terminate_on_hit
         self.park_at_goal = park_at_goal
         self.reward_shaping = reward_shaping
         self.shaping_gamma = shaping_gamma
@@ -263,6 +265,9 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
         at_goal = self._at_goal | arrived if self.park_at_goal else on_goal
         terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
+        if self.terminate_on_hit and self.reservations is not None and not terminated:
+            # A reserved robot moving onto a robot's cell: undoing the robot's move cannot help.
+            terminated = bool((self.reservations.holders(self._t + 1, new) != FREE).any())
         self._positions = new
         self._at_goal = at_goal
         self._t += 1

@@ -13,7 +13,8 @@ dynamics             robots that reached their goal stay there and still occupy 
                      (with ``park_at_goal=False`` they may leave again, giving back their goal
                      reward); a colliding robot's move is undone
 termination          all robots at their goals at once, or any collision when
-                     ``terminate_on_collision``
+                     ``terminate_on_collision``, or a reservation running into a robot when
+                     ``terminate_on_hit``
 truncation           after ``max_episode_steps`` (default 2 x longest shortest distance + 10)
 info                 ``positions``, ``collided`` (per robot), ``is_success`` (``env.at_goal``, ``env.t``)
 ===================  =========================================================================

@@ -9,7 +9,8 @@ observation space    ``Box(float32)`` from the encoder named by ``observation`` 
 rewards (paper)      +1 reaching the goal; 0 a move into free space; -1 a collision with an
                      obstacle, the map edge, a static reserved cell or a space-time reservation
                      (the robot stays where it was); -1 stepping back onto the start cell
-termination          at the goal, or at a collision when ``terminate_on_collision`` (default)
+termination          at the goal, or at a collision when ``terminate_on_collision`` (default),
+                     or when a reservation runs into the robot with ``terminate_on_hit``
 truncation           after ``max_episode_steps`` (default 2 x shortest distance + 10)
 info                 ``positions``, ``collided``, ``is_success`` (``env.at_goal`` and ``env.t`` too)
 ===================  =========================================================================
@@ -21,6 +22,11 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
 :param time_feature: append the elapsed fraction of the step limit to the observation.
 :param max_episode_steps: step limit of an episode.
 :param terminate_on_collision: end the episode at a collision; else the robot stays in place.
+:param terminate_on_hit: with ``terminate_on_collision=False``, still end the episode when a
+    robot is hit: when a space-time reservation takes the cell the robot stands in (its move
+    undone, or a stop), a collision that staying in place cannot undo. Without it the episode
+    goes on from a state no plan may pass through, and on stage 3's windows the learner's best
+    return then came from plans that were run into (benchmarks/).
 :param park_at_goal: a robot that reaches its goal stays there (default, the paper). With
     ``False`` it may leave again, to let another pass: leaving costs back its goal reward, and
     the episode ends when every robot stands on its goal at once (for joint replanning, where a
