@@ -1,7 +1,8 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
     python benchmarks/stage3_windows.py [--seeds 5] [--first-seed 0] [--budget 15000]
-                                        [--cases corridor open16 room32 room64 maze32] [--agent tuned]
+                                        [--cases corridor open16 room32 room64 maze32 room32x32]
+                                        [--agent tuned]
                                         [--variants "window (tuned)" ...] [--match TEXT]
 
 The windows are the ones a run meets: the corridor pair of ``tests/test_stage3_windows.py`` (two
@@ -9,9 +10,10 @@ robots must pass each other by a siding while a third robot's confirmed path cro
 and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI room-32-32-4
 (``even-1``) with 16 robots, and the pairs of robots in step on one route of room-64-64-8
 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do not depend on
-a learned stage. ``maze32`` holds windows of later rounds, stored with the plan that posed them
-(``benchmarks/windows/``: hard ones of maze-32-32-2 runs with 32 robots and one solved at once;
-``--match`` picks windows by name), each on the margin of its first area with a joint plan. Each
+a learned stage. ``maze32`` and ``room32x32`` hold windows of later rounds, stored with the plan that posed them
+(``benchmarks/windows/``: hard ones of maze-32-32-2 runs with 32 robots and one solved at once,
+and a pair of a room-32-32-4 run with 32 robots that no attempt learned; ``--match`` picks
+windows by name), each on the margin of its first area with a joint plan. Each
 window is first solved by an exhaustive search over joint states, with the reservations, which
 shows it has a joint plan and how short it can be. Then each variant of the agent preset
 (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the given
@@ -44,15 +46,19 @@ from dcte_sb3.pipeline.replan import collision_area, conflict_partners, replan_j
 from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.world import load_scenario, random_scenario
 
-STORED_WINDOWS = tuple(
-    Path(__file__).parent / "windows" / name
-    for name in (
-        "maze32_even1_32robots.json",
-        "maze32_even3_32robots.json",
-        "maze32_even3_32robots_round10.json",
-        "maze32_even1_32robots_seed2.json",
-    )
-)
+# Later rounds' windows, stored with the plan that posed them, by case.
+STORED_WINDOWS = {
+    case: tuple(Path(__file__).parent / "windows" / name for name in names)
+    for case, names in {
+        "maze32": (
+            "maze32_even1_32robots.json",
+            "maze32_even3_32robots.json",
+            "maze32_even3_32robots_round10.json",
+            "maze32_even1_32robots_seed2.json",
+        ),
+        "room32x32": ("room32_even3_32robots.json", "room32_even3_32robots_seed1.json"),
+    }.items()
+}
 
 VARIANTS = {
     # the preset before the dense-cluster work: one-hot cells, parked robots frozen, 4 gradient steps
@@ -98,6 +104,9 @@ VARIANTS = {
         "joint_model": {"gradient_steps": 16},
         "joint_env": {"return_to_start_reward": 0.0},
     },
+    # a reserved robot running into a robot of the window ends the episode (a collision no
+    # undone move resolves), instead of the episode going on from a state no plan may pass
+    "hit ends the episode": {"joint_env": {"terminate_on_hit": True}},
     "one robot alone, no return penalty": {
         "replan": {"max_attempts": 0, "alone_attempts": 1},
         "joint_env": {"return_to_start_reward": 0.0},
@@ -159,7 +168,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--first-seed", type=int, default=0, help="seeds first-seed to first-seed + seeds - 1")
     parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
-    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", "maze32"])
+    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", *STORED_WINDOWS])
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
     parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
     parser.add_argument("--match", help="only the windows whose name holds this text")
@@ -184,8 +193,8 @@ def main() -> None:
                     for p, pl, g in groups
                     if sum(set(c.robots) == set(g) for c in detect_conflicts(pl)) > 4
                 ]
-        elif name == "maze32":
-            for path in STORED_WINDOWS:
+        elif name in STORED_WINDOWS:
+            for path in STORED_WINDOWS[name]:
                 cases += stored_windows(path)
         else:
             parser.error(f"unknown case {name!r}")

@@ -925,3 +925,67 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
     else:
         assert found.replan is None and found.record["partners"] == [[], [3]]
         assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0 (0 more allowed)"
+
+
+# Two robots run a one-cell corridor toward each other; the only siding, above (1, 3), is the
+# goal of a third robot that rests there from t = 0 (its start is its goal). Held to that rest no
+# area has a joint plan, nor a plan for either robot alone; without it one robot steps aside.
+ONE_SIDING_ROWS = ["@@@.@@@", "......."]
+ONE_SIDING = np.array([[cell == "@" for cell in row] for row in ONE_SIDING_ROWS])
+
+
+def siding_taken():
+    west_to_east = tuple((1, col) for col in range(7))
+    plan = Plan((west_to_east, west_to_east[::-1], ((0, 3),)))
+    problem = PlanningProblem(ONE_SIDING, tuple(p[0] for p in plan.paths), tuple(p[-1] for p in plan.paths))
+    return problem, plan
+
+
+@pytest.mark.parametrize("unconfirm", [True, False])
+def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkeypatch, unconfirm):
+    problem, plan = siding_taken()
+    conflicts = detect_conflicts(plan)
+    assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
+    envs = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(
+        problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=unconfirm
+    )
+    details = replan.report.details
+    attempts = details["attempts"]
+    assert replan.segments is None
+    # both areas, jointly and for each robot alone, without a plan and untrained
+    assert [a["result"].startswith("no ") and "not trained" in a["result"] for a in attempts[:4]] == [True] * 4
+    if not unconfirm:
+        assert len(attempts) == 4 and not envs and "unconfirmed_blocker" not in details
+        return
+    assert details["unconfirmed_blocker"] == 3 and details["unconfirmed"] == [3]
+    # then the first area again, trained without robot 3's rest: a 4-step plan there
+    assert attempts[4]["t"] == attempts[0]["t"] and attempts[4]["fewest_steps"] is not None
+    assert len(envs) >= 1 and all(env.reservations is None for env in envs)
+
+
+def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):
+    """A group whose trainings learned nothing fails as before: its areas held plans."""
+    problem, plan = corridor()
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing())
+    looked = []
+    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: looked.append(args) or 2)
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=1, max_areas=1)
+    assert replan.segments is None and not looked and "unconfirmed_blocker" not in replan.report.details
+
+
+@pytest.mark.slow
+def test_the_pair_learns_its_plan_without_the_blocking_robot_and_meets_only_it():
+    problem, plan = siding_taken()
+    conflicts = detect_conflicts(plan)
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0))
+    assert replan.segments is not None, replan.report.details["attempts"]
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    left = detect_conflicts(spliced)
+    # one robot stepped into the siding, onto robot 3's goal: the next round's conflict
+    assert left and all(2 in c.robots for c in left)
+    assert any((0, 3) in path for path in spliced.paths[:2])

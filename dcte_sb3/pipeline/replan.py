@@ -289,6 +289,7 @@ def replan_jointly(
     rested_leave_reward: float = -3.0,
     confirm_idle_partners: bool = False,
     initial_exploration_per_step: float | None = 0.1,
+    unconfirm_blocker: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     retry_model: dict[str, Any] | None = None,
@@ -381,6 +382,14 @@ def replan_jointly(
         common short windows learned their plans while the exploration was still mostly random:
         with 0.1 (0.4 for a 4-step plan, the agent's 1.0 from 10 steps) stage 3 took a third
         fewer env steps on room-32-32-4 at 32 robots, the same sums of costs (benchmarks/).
+    :param unconfirm_blocker: where the search proves that no area holds a joint plan, nor a
+        plan for any robot of the group alone, with the other robots' paths confirmed, leave out
+        of them the one robot without whose path the first area holds the shortest joint plan
+        (:func:`_blocking_robot`; the record's ``unconfirmed_blocker``), and go over the areas
+        again. The group's plan is then in conflict with that robot, and a later round replans
+        the two. Only groups that would fail untrained change: on room-32-32-4 at 32 robots such
+        a pair ended a run, its way held shut by a robot resting on its goal (benchmarks/).
+        Needs ``search_areas``.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
@@ -426,14 +435,31 @@ def replan_jointly(
     reroute_tried = not (reroute_around_rest and search_areas)
     area_index = seeds_on_area = 0
     splitting = False
+    blocker_sought = not (unconfirm_blocker and search_areas)
     while True:
+        spent = False
         if not splitting and (trainings >= max_attempts or area_index >= max_areas):
-            if not alone_attempts or len(cluster) < 2:
-                break
-            # the joint trainings are spent: one robot at a time, from the first area again
-            splitting, area_index, seeds_on_area = True, 0, 0
+            if alone_attempts and len(cluster) >= 2:
+                # the joint trainings are spent: one robot at a time, from the first area again
+                splitting, area_index, seeds_on_area = True, 0, 0
+            else:
+                spent = True
         if splitting and (alone_trainings >= alone_attempts or area_index >= max_areas):
-            break
+            spent = True
+        if spent:
+            # Nothing trained: the search found no plan anywhere, with the others confirmed.
+            blocker = None
+            if not blocker_sought and trainings == alone_trainings == 0:
+                blocker_sought = True
+                first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
+                blocker = _blocking_robot(problem, plan, first, options, confirmed_paths_as, safety_margin, partners)
+            if blocker is None:
+                break
+            partners = (*partners, blocker)
+            details["unconfirmed_blocker"] = blocker + 1
+            details["unconfirmed"] = [robot + 1 for robot in partners]
+            splitting, area_index, seeds_on_area = False, 0, 0
+            continue
         attempt = len(details["attempts"])
         area = collision_area(problem, plan, cluster, conflicts, margin + area_index * growth, max_conflict_steps)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
@@ -758,6 +784,41 @@ def _alone_in_area(
         key = (lowest + held_cost, fewest)
         if best is None or key < best[0]:
             best = key, _AloneArea(single, env, make_env, int(lowest), (rested[k],), record)
+    return None if best is None else best[1]
+
+
+def _blocking_robot(
+    problem: PlanningProblem,
+    plan: Plan,
+    area: CollisionArea,
+    options: dict[str, Any],
+    confirmed_paths_as: ConfirmedAs,
+    safety_margin: int,
+    partners: Sequence[int],
+) -> int | None:
+    """The confirmed robot without whose path ``area`` holds the shortest joint plan (by the
+    search: the fewest joint steps, then the lowest sum of costs, then the lowest number), or
+    ``None`` when leaving out no single robot gives one. Only robots that are in the area's
+    cells at some step of its window (or rest there after their paths end) are tried."""
+    rows, cols = slice(*area.rows), slice(*area.cols)
+    best: tuple[tuple[int, int, int], int] | None = None
+    for robot in range(plan.n_robots):
+        if robot in area.robots or robot in partners:
+            continue
+        cells = [plan.position(robot, t) for t in range(area.t_start, max(area.robot_ends) + 1)]
+        if not any(rows.start <= r < rows.stop and cols.start <= c < cols.stop for r, c in cells):
+            continue
+        try:
+            env = window_env(problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot))
+            fewest = fewest_steps_to_success(env)
+            lowest = None if fewest is None else lowest_sum_of_costs(env)
+        except (ValueError, SearchLimitReached):
+            continue
+        if lowest is None:
+            continue
+        key = (fewest, int(lowest), robot)
+        if best is None or key < best[0]:
+            best = key, robot
     return None if best is None else best[1]
 
 
