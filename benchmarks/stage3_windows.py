@@ -163,19 +163,14 @@ def shortest_joint_plan(problem, plan, group, margin: int = WINDOW["margin"]) ->
     return None if solution is None else len(solution)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--first-seed", type=int, default=0, help="seeds first-seed to first-seed + seeds - 1")
-    parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
-    parser.add_argument("--cases", nargs="+", default=["corridor", "open16", "room32", "room64", *STORED_WINDOWS])
-    parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
-    parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
-    parser.add_argument("--match", help="only the windows whose name holds this text")
-    args = parser.parse_args()
-    th.set_num_threads(1)
+CASES = ("corridor", "open16", "room32", "room64", *STORED_WINDOWS)
+
+
+def window_cases(names, match: str | None = None) -> list[tuple[str, PlanningProblem, Plan, tuple[int, ...], int]]:
+    """The windows of the named cases (``CASES``), whose name holds ``match`` if given: name,
+    problem, the plan of their round, group and margin."""
     cases = []
-    for name in args.cases:
+    for name in names:
         if name == "corridor":
             cases.append(("corridor", *corridor_case(), WINDOW["margin"]))
         elif name == "open16":
@@ -197,9 +192,25 @@ def main() -> None:
             for path in STORED_WINDOWS[name]:
                 cases += stored_windows(path)
         else:
-            parser.error(f"unknown case {name!r}")
-    if args.match:
-        cases = [case for case in cases if args.match in case[0]]
+            raise ValueError(f"unknown case {name!r}")
+    return [case for case in cases if match is None or match in case[0]]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first-seed to first-seed + seeds - 1")
+    parser.add_argument("--budget", type=int, default=15000, help="joint_timesteps: a pair's budget in 5 x 5 cells")
+    parser.add_argument("--cases", nargs="+", default=list(CASES))
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS))
+    parser.add_argument("--agent", default="tuned", help="the agent preset the variants change")
+    parser.add_argument("--match", help="only the windows whose name holds this text")
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    try:
+        cases = window_cases(args.cases, args.match)
+    except ValueError as error:
+        parser.error(str(error))
     print(f"| window | shortest joint plan | {' | '.join(args.variants)} |")
     print("|---|---|" + "---|" * len(args.variants))
     for name, problem, plan, group, margin in cases:
