@@ -941,20 +941,8 @@ def siding_taken():
     return problem, plan
 
 
-@pytest.mark.parametrize(
-    "blocking_robot, replanned, outcome",
-    [
-        ("join", (), "joined"),
-        ("join", (2,), "unconfirmed"),
-        ("join", None, "unconfirmed"),
-        ("unconfirm", (), "unconfirmed"),
-        (None, (), None),
-    ],
-    ids=["joins", "replanned-elsewhere", "not-known", "left-out", "off"],
-)
-def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_joins_or_is_left_out(
-    monkeypatch, blocking_robot, replanned, outcome
-):
+@pytest.mark.parametrize("unconfirm", [True, False])
+def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkeypatch, unconfirm):
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
@@ -962,38 +950,20 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_joins_or_is_left_o
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
-        problem,
-        plan,
-        (0, 1),
-        conflicts,
-        context,
-        max_attempts=1,
-        max_areas=2,
-        blocking_robot=blocking_robot,
-        replanned=replanned,
+        problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=unconfirm
     )
     details = replan.report.details
     attempts = details["attempts"]
     assert replan.segments is None
     # both areas, jointly and for each robot alone, without a plan and untrained
     assert [a["result"].startswith("no ") and "not trained" in a["result"] for a in attempts[:4]] == [True] * 4
-    if outcome is None:
+    if not unconfirm:
         assert len(attempts) == 4 and not envs and "unconfirmed_blocker" not in details
         return
-    assert details[f"{outcome}_blocker"] == 3 and details["robots"] == [1, 2]
-    assert attempts[4]["fewest_steps"] is not None and envs
-    if outcome == "joined":
-        # the three robots trained in one area, robot 3 stepping out of its siding and back
-        assert "unconfirmed" not in details and envs[0].n_robots == 3
-    else:
-        # the first area again, without robot 3's rest: a 4-step plan there
-        assert details["unconfirmed"] == [3] and attempts[4]["t"] == attempts[0]["t"]
-        assert envs[0].n_robots == 2 and envs[0].reservations is None
-
-
-def test_a_blocking_robot_setting_that_is_no_choice_is_refused():
-    with pytest.raises(ValueError, match="blocking_robot must be join, unconfirm or null, got 'add'"):
-        check_joint_settings(blocking_robot="add")
+    assert details["unconfirmed_blocker"] == 3 and details["unconfirmed"] == [3]
+    # then the first area again, trained without robot 3's rest: a 4-step plan there
+    assert attempts[4]["t"] == attempts[0]["t"] and attempts[4]["fewest_steps"] is not None
+    assert len(envs) >= 1 and all(env.reservations is None for env in envs)
 
 
 def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):
@@ -1011,9 +981,7 @@ def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_t
 def test_the_pair_learns_its_plan_without_the_blocking_robot_and_meets_only_it():
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
-    replan = replan_jointly(
-        problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0), blocking_robot="unconfirm"
-    )
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0))
     assert replan.segments is not None, replan.report.details["attempts"]
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)

@@ -57,8 +57,6 @@ from dcte_sb3.world.grid import UNREACHABLE, Cell, distance_map
 
 STAGE = "joint_replanning"
 ConfirmedAs = Literal["reservations", "static", "both"]
-BlockingRobot = Literal["join", "unconfirm"]
-BLOCKING_ROBOT_CHOICES = ("join", "unconfirm")
 
 
 @dataclass(frozen=True)
@@ -230,7 +228,6 @@ def check_joint_settings(
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
     reroute_more_partners: int | None = 0,
-    blocking_robot: str | None = None,
     retry_model: Any = None,
     **_other: Any,
 ) -> None:
@@ -261,8 +258,6 @@ def check_joint_settings(
         raise ValueError(
             f"reroute_more_partners must be a number of robots (0: none, null: any), got {reroute_more_partners!r}"
         )
-    if blocking_robot is not None and blocking_robot not in BLOCKING_ROBOT_CHOICES:
-        raise ValueError(f"blocking_robot must be join, unconfirm or null, got {blocking_robot!r}")
     if retry_model is not None and not isinstance(retry_model, Mapping):
         raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
 
@@ -294,7 +289,7 @@ def replan_jointly(
     rested_leave_reward: float = -3.0,
     confirm_idle_partners: bool = False,
     initial_exploration_per_step: float | None = 0.1,
-    blocking_robot: BlockingRobot | None = "join",
+    unconfirm_blocker: bool = True,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     retry_model: dict[str, Any] | None = None,
@@ -387,17 +382,14 @@ def replan_jointly(
         common short windows learned their plans while the exploration was still mostly random:
         with 0.1 (0.4 for a 4-step plan, the agent's 1.0 from 10 steps) stage 3 took a third
         fewer env steps on room-32-32-4 at 32 robots, the same sums of costs (benchmarks/).
-    :param blocking_robot: where the search proves that no area holds a joint plan, nor a plan
-        for any robot of the group alone, with the other robots' paths confirmed, find the one
-        robot without whose path the first area holds the shortest joint plan
-        (:func:`_blocking_robot`) and go over the areas again: ``"join"``, with that robot in
-        the group (the record's ``joined_blocker``), or left out of the confirmed paths where
-        another group replans it this round, or ``replanned`` is not known
-        (``unconfirmed_blocker``); ``"unconfirm"``, always left out, so that the group's plan is
-        in conflict with it and a later round replans the two; ``None``: such a group fails
-        untrained, as before. Only groups that would fail untrained change: on room-32-32-4 at
-        32 robots such a pair ended a run, its way held shut by a robot resting on its goal
-        (benchmarks/). Needs ``search_areas``.
+    :param unconfirm_blocker: where the search proves that no area holds a joint plan, nor a
+        plan for any robot of the group alone, with the other robots' paths confirmed, leave out
+        of them the one robot without whose path the first area holds the shortest joint plan
+        (:func:`_blocking_robot`; the record's ``unconfirmed_blocker``), and go over the areas
+        again. The group's plan is then in conflict with that robot, and a later round replans
+        the two. Only groups that would fail untrained change: on room-32-32-4 at 32 robots such
+        a pair ended a run, its way held shut by a robot resting on its goal (benchmarks/).
+        Needs ``search_areas``.
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
@@ -421,7 +413,6 @@ def replan_jointly(
         patience_above_lowest=patience_above_lowest,
         rested_leave_reward=rested_leave_reward,
         reroute_more_partners=reroute_more_partners,
-        blocking_robot=blocking_robot,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -444,7 +435,7 @@ def replan_jointly(
     reroute_tried = not (reroute_around_rest and search_areas)
     area_index = seeds_on_area = 0
     splitting = False
-    blocker_sought = not (blocking_robot and search_areas)
+    blocker_sought = not (unconfirm_blocker and search_areas)
     while True:
         spent = False
         if not splitting and (trainings >= max_attempts or area_index >= max_areas):
@@ -464,18 +455,9 @@ def replan_jointly(
                 blocker = _blocking_robot(problem, plan, first, options, confirmed_paths_as, safety_margin, partners)
             if blocker is None:
                 break
-            if blocking_robot == "join" and replanned is not None and blocker not in replanned:
-                # Planned with the group, it cannot shut the way again in a later round: left out,
-                # three robots that block each other's pairs took turns round after round.
-                cluster = tuple(sorted((*cluster, blocker)))
-                partners = conflict_partners(cluster, conflicts)
-                details["joined_blocker"] = blocker + 1
-            else:
-                partners = (*partners, blocker)
-                details["unconfirmed_blocker"] = blocker + 1
-            if partners:
-                details["unconfirmed"] = [robot + 1 for robot in partners]
-            idle = tuple(robot for robot in idle if robot in partners)
+            partners = (*partners, blocker)
+            details["unconfirmed_blocker"] = blocker + 1
+            details["unconfirmed"] = [robot + 1 for robot in partners]
             splitting, area_index, seeds_on_area = False, 0, 0
             continue
         attempt = len(details["attempts"])
@@ -716,13 +698,9 @@ def reroute_passers(
         tuple(passers), (0, problem.grid.shape[0]), (0, problem.grid.shape[1]), t_start, t_end, area.conflict_cells
     )
     segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
-    rerouted = splice_paths(plan, whole.robots, t_start, t_end, segments)
-    if any(set(c.robots) <= set(passers) for c in detect_conflicts(rerouted)):
-        # each learned its way alone: two passers of one group may still meet each other
-        record["result"] = "kept to the area: the ways are in conflict with each other"
-        return _Rerouted(None, env_steps, record)
     if more_partners is not None:
         before = set(conflict_partners(passers, detect_conflicts(plan))) - set(area.robots)
+        rerouted = splice_paths(plan, whole.robots, t_start, t_end, segments)
         after = set(conflict_partners(passers, detect_conflicts(rerouted)))
         record["partners"] = [sorted(robot + 1 for robot in before), sorted(robot + 1 for robot in after)]
         if len(after) > len(before) + more_partners:

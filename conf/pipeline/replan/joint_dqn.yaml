@@ -92,13 +92,11 @@ confirm_idle_partners: false
 # find a detour, which it found less often exploring less.
 initial_exploration_per_step: 0.1
 # Where the search finds no plan in any area, jointly or for a robot alone, with the others'
-# paths confirmed, the one robot without whose path the first area holds the shortest joint plan
-# joins the group (join; left out of the confirmed paths where another group replans it this
-# round), or is always left out (unconfirm: a later round replans it with the group), and the
-# areas are tried again (null: such a group fails untrained). On room-32-32-4 at 32 robots a pair
-# ended a run so, its way held shut by a robot resting on its goal; left out, three robots that
-# blocked each other's pairs took turns round after round (benchmarks/).
-blocking_robot: join
+# paths confirmed, leave out the one confirmed robot without whose path the first area holds the
+# shortest joint plan, and go over the areas again; a later round replans that robot with the
+# group (false: such a group fails untrained). On room-32-32-4 at 32 robots a pair ended a run
+# so, its way held shut by a robot resting on its goal (benchmarks/).
+unconfirm_blocker: true
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
 # Model arguments over model for the attempts after one whose training learned no plan, over
