@@ -31,7 +31,7 @@ from __future__ import annotations
 import functools
 import time
 import zlib
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
@@ -762,14 +762,10 @@ def _alone_in_area(
         make_env = functools.partial(
             window_env, problem, plan, single, alone_options, confirmed_paths_as, safety_margin, partners
         )
-        try:
-            env = make_env()
-            fewest = fewest_steps_to_success(env)
-            lowest = None if fewest is None else lowest_sum_of_costs(env, rested=(rested[k],))
-        except (ValueError, SearchLimitReached):
+        searched = _searched_plan(make_env, (rested[k],))
+        if searched is None:
             continue
-        if lowest is None:
-            continue
+        env, fewest, lowest = searched
         held_cost = sum(
             _segment_cost(plan, other, area.t_start, end, rest)
             for other, end, rest in zip(area.robots, area.robot_ends, rested)
@@ -785,6 +781,20 @@ def _alone_in_area(
         if best is None or key < best[0]:
             best = key, _AloneArea(single, env, make_env, int(lowest), (rested[k],), record)
     return None if best is None else best[1]
+
+
+def _searched_plan(
+    make_env: Callable[[], JointActionGridEnv], rested: Sequence[int] = ()
+) -> tuple[JointActionGridEnv, int, int] | None:
+    """The env of ``make_env``, its fewest joint steps and lowest sum of costs by the search, or
+    ``None`` when it has no plan, no env can be made, or the search is too large to decide."""
+    try:
+        env = make_env()
+        fewest = fewest_steps_to_success(env)
+        lowest = None if fewest is None else lowest_sum_of_costs(env, rested=rested)
+    except (ValueError, SearchLimitReached):
+        return None
+    return None if lowest is None else (env, fewest, int(lowest))
 
 
 def _blocking_robot(
@@ -808,15 +818,14 @@ def _blocking_robot(
         cells = [plan.position(robot, t) for t in range(area.t_start, max(area.robot_ends) + 1)]
         if not any(rows.start <= r < rows.stop and cols.start <= c < cols.stop for r, c in cells):
             continue
-        try:
-            env = window_env(problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot))
-            fewest = fewest_steps_to_success(env)
-            lowest = None if fewest is None else lowest_sum_of_costs(env)
-        except (ValueError, SearchLimitReached):
+        make_env = functools.partial(
+            window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot)
+        )
+        searched = _searched_plan(make_env)
+        if searched is None:
             continue
-        if lowest is None:
-            continue
-        key = (fewest, int(lowest), robot)
+        _, fewest, lowest = searched
+        key = (fewest, lowest, robot)
         if best is None or key < best[0]:
             best = key, robot
     return None if best is None else best[1]
