@@ -810,13 +810,11 @@ def _blocking_robot(
     search: the fewest joint steps, then the lowest sum of costs, then the lowest number), or
     ``None`` when leaving out no single robot gives one. Only robots that are in the area's
     cells at some step of its window (or rest there after their paths end) are tried."""
-    rows, cols = slice(*area.rows), slice(*area.cols)
     best: tuple[tuple[int, int, int], int] | None = None
     for robot in range(plan.n_robots):
         if robot in area.robots or robot in partners:
             continue
-        cells = [plan.position(robot, t) for t in range(area.t_start, max(area.robot_ends) + 1)]
-        if not any(rows.start <= r < rows.stop and cols.start <= c < cols.stop for r, c in cells):
+        if not any(area.contains(plan.position(robot, t)) for t in range(area.t_start, max(area.robot_ends) + 1)):
             continue
         make_env = functools.partial(
             window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot)
