@@ -151,15 +151,18 @@ STAGE3 = load_group_config("pipeline/replan", "joint_dqn")
 WINDOW = {"margin": STAGE3.margin, "max_conflict_steps": STAGE3.max_conflict_steps}
 
 
+def window_joint_env(problem, plan, group, margin: int, options: dict):
+    """The joint env of the group's window at ``margin``, as stage 3's first attempt builds it."""
+    conflicts = detect_conflicts(plan)
+    area = collision_area(problem, plan, group, conflicts, **(WINDOW | {"margin": margin}))
+    # the group's conflict partners outside it are not reserved, as in stage 3
+    return window_env(problem, plan, area, options, unconfirmed=conflict_partners(group, conflicts))
+
+
 def shortest_joint_plan(problem, plan, group, margin: int = WINDOW["margin"]) -> int | None:
     """Fewest steps to a joint plan in the window's joint env of the tuned preset."""
-    window = WINDOW | {"margin": margin}
-    conflicts = detect_conflicts(plan)
-    area = collision_area(problem, plan, group, conflicts, **window)
     _, options = joint_agent(load_group_config("agent", "tuned"))
-    # the group's conflict partners outside it are not reserved, as in stage 3
-    env = window_env(problem, plan, area, options, unconfirmed=conflict_partners(group, conflicts))
-    solution = shortest_solution(env)
+    solution = shortest_solution(window_joint_env(problem, plan, group, margin, options))
     return None if solution is None else len(solution)
 
 

@@ -28,12 +28,10 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from stage3_windows import CASES, WINDOW, window_cases  # noqa: E402
+from stage3_windows import CASES, window_cases, window_joint_env  # noqa: E402
 
 from dcte_sb3.config import load_group_config  # noqa: E402
 from dcte_sb3.envs.search import shortest_solution  # noqa: E402
-from dcte_sb3.pipeline.conflicts import detect_conflicts  # noqa: E402
-from dcte_sb3.pipeline.replan import collision_area, conflict_partners, window_env  # noqa: E402
 from dcte_sb3.rl.agent import joint_agent  # noqa: E402
 
 
@@ -125,10 +123,7 @@ def main() -> None:
     print("| window | shortest plan: steps, return | optimal plan: steps, return | on goals | collided |")
     print("|---|---|---|---|---|")
     for name, problem, plan, group, margin in cases:
-        conflicts = detect_conflicts(plan)
-        area = collision_area(problem, plan, group, conflicts, **(WINDOW | {"margin": margin}))
-        # the group's conflict partners outside it are not reserved, as in stage 3
-        env = window_env(problem, plan, area, options, unconfirmed=conflict_partners(group, conflicts))
+        env = window_joint_env(problem, plan, group, margin, options)
         shortest = shortest_solution(env)
         short = "none" if shortest is None else f"{len(shortest)}, {rollout(env, shortest, gamma)[0]:.2f}"
         try:
