@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 import torch as th
 
+from dcte_sb3.deadline import TimeLimitReached
 from dcte_sb3.world import load_scenario
 
 # One torch thread, as dcte-run and its workers use: tiny networks gain nothing from more, and on
@@ -17,6 +18,25 @@ def paper3():
 @pytest.fixture
 def open_grid():
     return np.zeros((5, 5), dtype=bool)
+
+
+class CountingDeadline:
+    """A run's deadline (``check`` as :class:`~dcte_sb3.deadline.Deadline`'s) that passes once it
+    has been checked ``checks`` times: where work checks it, whatever the machine's speed."""
+
+    def __init__(self, checks: int) -> None:
+        self.left = checks
+        self.checked = 0
+
+    def check(self, where: str) -> None:
+        self.checked += 1
+        if self.checked > self.left:
+            raise TimeLimitReached(1.0, where)
+
+
+@pytest.fixture
+def deadline_after_checks():
+    return CountingDeadline
 
 
 def default_sigint() -> None:

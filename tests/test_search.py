@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
 from dcte_sb3.envs.search import (
     SearchLimitReached,
@@ -225,3 +226,18 @@ def test_a_search_past_its_state_limit_decides_nothing():
     assert fewest_steps_to_success(env) == 10
     with pytest.raises(SearchLimitReached, match="more than 20 joint states"):
         fewest_steps_to_success(env, max_states=20)
+
+
+@pytest.mark.parametrize("search", [fewest_steps_to_success, lowest_sum_of_costs])
+def test_a_search_keeps_to_the_runs_deadline_between_its_steps(search, deadline_after_checks):
+    # two robots trading corners: ten layers of joint states, each a chunk the deadline is checked before
+    env = JointActionGridEnv(np.zeros((6, 6), dtype=bool), [(0, 0), (5, 5)], [(5, 5), (0, 0)])
+    unlimited = deadline_after_checks(10_000)
+    expected = search(env, deadline=unlimited)
+    assert expected == (10 if search is fewest_steps_to_success else 20)
+    assert unlimited.checked >= 10
+    cut = deadline_after_checks(3)
+    with pytest.raises(TimeLimitReached, match="reached in an exhaustive search"):
+        search(env, deadline=cut)
+    assert cut.checked == 4
+    assert search(env, deadline=Deadline.after(600)) == expected

@@ -12,6 +12,7 @@ from stable_baselines3.common.logger import configure
 
 from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
+from dcte_sb3.deadline import TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
 from dcte_sb3.envs.search import (
@@ -410,7 +411,7 @@ def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound
     problem, plan = corridor()
     seen = {}
 
-    def too_large(env):
+    def too_large(env, deadline=None):
         raise SearchLimitReached("more than 200000 joint states 9 steps in")
 
     def no_training(make_env, make_model, **kwargs):
@@ -964,6 +965,31 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     # then the first area again, trained without robot 3's rest: a 4-step plan there
     assert attempts[4]["t"] == attempts[0]["t"] and attempts[4]["fewest_steps"] is not None
     assert len(envs) >= 1 and all(env.reservations is None for env in envs)
+
+
+def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatch, deadline_after_checks):
+    problem, plan = siding_taken()
+    conflicts = detect_conflicts(plan)
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing())
+    # the checks of the areas' searches, jointly and alone, before the blocking robot is sought
+    areas = deadline_after_checks(10_000)
+    context = RunContext(agent=agent(), seed=0, deadline=areas)
+    replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=False)
+    assert areas.checked > 0
+    calls = []
+    seek = replan_module._blocking_robot
+
+    def blocking_robot(*args):
+        calls.append("sought")
+        robot = seek(*args)
+        calls.append("found")
+        return robot
+
+    monkeypatch.setattr(replan_module, "_blocking_robot", blocking_robot)
+    context = RunContext(agent=agent(), seed=0, deadline=deadline_after_checks(areas.checked))
+    with pytest.raises(TimeLimitReached, match="reached in an exhaustive search"):
+        replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2)
+    assert calls == ["sought"]  # the deadline passed in its search
 
 
 def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dcte_sb3.deadline import Deadline
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.envs.reservations import FREE
 from dcte_sb3.world.grid import MOVES
@@ -66,7 +67,9 @@ def shortest_solution(env: GridWorldEnv) -> list[int] | None:
     return None
 
 
-def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES) -> int | None:
+def fewest_steps_to_success(
+    env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES, deadline: Deadline | None = None
+) -> int | None:
     """The fewest steps from ``env``'s reset state to success with no collision on the way, as
     :func:`shortest_solution` counts them, or ``None`` when no such plan exists within the env's
     ``max_episode_steps``: a proof that no learner can solve the env.
@@ -78,7 +81,9 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
     stops growing there is final and the search ends early with ``None``.
 
     :param max_states: most joint states a step's set may hold.
+    :param deadline: the run's time limit, checked before each chunk of states is expanded.
     :raises SearchLimitReached: when a set would hold more.
+    :raises ~dcte_sb3.deadline.TimeLimitReached: past ``deadline``.
     """
     rules = _JointRules.of(env)
     states = rules.starts[None, :]
@@ -88,6 +93,7 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
         t = env.start_time + elapsed
         reached = []
         for first in range(0, len(states), rules.chunk):
+            _check(deadline)
             ok, new = rules.transitions(states[first : first + rules.chunk], t)
             reached.append(new[ok])
         following = _unique_rows(np.concatenate(reached))
@@ -104,7 +110,10 @@ def fewest_steps_to_success(env: GridWorldEnv, max_states: int = DEFAULT_MAX_STA
 
 
 def lowest_sum_of_costs(
-    env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES, rested: Sequence[int] = ()
+    env: GridWorldEnv,
+    max_states: int = DEFAULT_MAX_STATES,
+    rested: Sequence[int] = (),
+    deadline: Deadline | None = None,
 ) -> int | None:
     """The lowest sum of costs of a collision-free plan to success in ``env``, as
     :attr:`~dcte_sb3.rl.callbacks.GreedyRollout.cost` counts a rollout's (each robot's cost is the
@@ -122,7 +131,9 @@ def lowest_sum_of_costs(
 
     :param max_states: most states a step's set may hold.
     :param rested: per robot, steps it has already rested on its goal (see ``GreedyRollout``).
+    :param deadline: the run's time limit, checked before each chunk of states is expanded.
     :raises SearchLimitReached: when a set would hold more.
+    :raises ~dcte_sb3.deadline.TimeLimitReached: past ``deadline``.
     """
     rules = _JointRules.of(env)
     if rules.done(rules.starts[None, :], env.start_time).all():
@@ -138,7 +149,10 @@ def lowest_sum_of_costs(
     for elapsed in range(env.max_episode_steps):
         t = env.start_time + elapsed
         chunks = [slice(first, first + rules.chunk) for first in range(0, len(states), rules.chunk)]
-        parts = [_costed_successors(rules, states[c], staying[c], cost[c], t) for c in chunks]
+        parts = []
+        for c in chunks:
+            _check(deadline)
+            parts.append(_costed_successors(rules, states[c], staying[c], cost[c], t))
         states, staying, cost = (np.concatenate([part[n] for part in parts]) for n in range(3))
         done = rules.done(states, t + 1)
         if done.any():
@@ -314,6 +328,12 @@ def _cheapest(states: np.ndarray, staying: np.ndarray, cost: np.ndarray) -> tupl
     lowest = np.full(len(keys), np.iinfo(np.int64).max)
     np.minimum.at(lowest, inverse.ravel(), cost)
     return keys[:, :-1], keys[:, -1], lowest
+
+
+def _check(deadline: Deadline | None) -> None:
+    # A search over three robots' states can take minutes: the run's time limit must hold in it.
+    if deadline is not None:
+        deadline.check("an exhaustive search of a joint env")
 
 
 def _unique_rows(rows: np.ndarray) -> np.ndarray:

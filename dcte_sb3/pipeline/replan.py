@@ -37,6 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from dcte_sb3.deadline import Deadline
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.search import (
     SearchLimitReached,
@@ -452,7 +453,9 @@ def replan_jointly(
             if not blocker_sought and trainings == alone_trainings == 0:
                 blocker_sought = True
                 first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
-                blocker = _blocking_robot(problem, plan, first, options, confirmed_paths_as, safety_margin, partners)
+                blocker = _blocking_robot(
+                    problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                )
             if blocker is None:
                 break
             partners = (*partners, blocker)
@@ -474,7 +477,9 @@ def replan_jointly(
         alone = None
         if splitting:
             # the robots alone are searched instead: the joint search said its piece before
-            alone = _alone_in_area(problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested)
+            alone = _alone_in_area(
+                problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
+            )
             if alone is None:
                 record["result"] = (
                     "no robot of the group has a plan alone in this area (exhaustive search): not trained"
@@ -491,7 +496,7 @@ def replan_jointly(
             # no joint plan costs less than the sum of the robots' own shortest paths
             lowest_cost = int(probe.shortest_distances.sum())
             if search_areas:
-                lowest_cost = _search_area(probe, record, lowest_cost, rested)
+                lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
                 if lowest_cost is None:
                     record["result"] = "no joint plan in this area (exhaustive search): not trained"
                     area_index, seeds_on_area = area_index + 1, 0
@@ -517,7 +522,7 @@ def replan_jointly(
             if alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
                 alone_first_tried = True
                 candidate = _alone_in_area(
-                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested
+                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
                 )
                 if (
                     candidate is not None
@@ -542,7 +547,15 @@ def replan_jointly(
             make_env = alone.make_env
         else:
             held = _hold_idle_partners(
-                area_env, options, confirmed_paths_as, safety_margin, idle, partners, rested, fewest_steps
+                area_env,
+                options,
+                confirmed_paths_as,
+                safety_margin,
+                idle,
+                partners,
+                rested,
+                fewest_steps,
+                context.deadline,
             )
             if held is not None:
                 probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
@@ -747,6 +760,7 @@ def _alone_in_area(
     safety_margin: int,
     partners: Sequence[int],
     rested: tuple[int, ...],
+    deadline: Deadline | None = None,
 ) -> _AloneArea | None:
     """The robot of ``area`` that replans alone most cheaply: its own env in the area (5 actions)
     with the group's other robots held to their current paths like confirmed ones, chosen by the
@@ -762,7 +776,7 @@ def _alone_in_area(
         make_env = functools.partial(
             window_env, problem, plan, single, alone_options, confirmed_paths_as, safety_margin, partners
         )
-        searched = _searched_plan(make_env, (rested[k],))
+        searched = _searched_plan(make_env, (rested[k],), deadline)
         if searched is None:
             continue
         env, fewest, lowest = searched
@@ -784,14 +798,14 @@ def _alone_in_area(
 
 
 def _searched_plan(
-    make_env: Callable[[], JointActionGridEnv], rested: Sequence[int] = ()
+    make_env: Callable[[], JointActionGridEnv], rested: Sequence[int] = (), deadline: Deadline | None = None
 ) -> tuple[JointActionGridEnv, int, int] | None:
     """The env of ``make_env``, its fewest joint steps and lowest sum of costs by the search, or
     ``None`` when it has no plan, no env can be made, or the search is too large to decide."""
     try:
         env = make_env()
-        fewest = fewest_steps_to_success(env)
-        lowest = None if fewest is None else lowest_sum_of_costs(env, rested=rested)
+        fewest = fewest_steps_to_success(env, deadline=deadline)
+        lowest = None if fewest is None else lowest_sum_of_costs(env, rested=rested, deadline=deadline)
     except (ValueError, SearchLimitReached):
         return None
     return None if lowest is None else (env, fewest, int(lowest))
@@ -805,6 +819,7 @@ def _blocking_robot(
     confirmed_paths_as: ConfirmedAs,
     safety_margin: int,
     partners: Sequence[int],
+    deadline: Deadline | None = None,
 ) -> int | None:
     """The confirmed robot without whose path ``area`` holds the shortest joint plan (by the
     search: the fewest joint steps, then the lowest sum of costs, then the lowest number), or
@@ -819,7 +834,7 @@ def _blocking_robot(
         make_env = functools.partial(
             window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot)
         )
-        searched = _searched_plan(make_env)
+        searched = _searched_plan(make_env, deadline=deadline)
         if searched is None:
             continue
         _, fewest, lowest = searched
@@ -858,6 +873,7 @@ def _hold_idle_partners(
     partners: Sequence[int],
     rested: tuple[int, ...],
     fewest_steps: int | None,
+    deadline: Deadline | None = None,
 ) -> _HeldArea | None:
     """The area with the ``idle`` partners' paths confirmed, if the search proves it holds a
     joint plan in ``fewest_steps`` (the area's without them); ``None`` if there are no idle
@@ -871,7 +887,7 @@ def _hold_idle_partners(
         env = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
     except ValueError:
         return None
-    lowest_cost = _search_area(env, record, int(env.shortest_distances.sum()), rested)
+    lowest_cost = _search_area(env, record, int(env.shortest_distances.sum()), rested, deadline)
     if record.get("lowest_cost") is None or record["fewest_steps"] > fewest_steps:
         return None
     return _HeldArea(env, unconfirmed, int(lowest_cost), record)
@@ -939,7 +955,11 @@ def _joint_positions(
 
 
 def _search_area(
-    env: JointActionGridEnv, record: dict[str, Any], lower_bound: int, rested: tuple[int, ...] = ()
+    env: JointActionGridEnv,
+    record: dict[str, Any],
+    lower_bound: int,
+    rested: tuple[int, ...] = (),
+    deadline: Deadline | None = None,
 ) -> int | None:
     """The lowest sum of costs of a joint plan in ``env``, by exhaustive search, or ``None`` when
     it has none; ``lower_bound`` when the search is too large to decide. What it found goes into
@@ -948,12 +968,15 @@ def _search_area(
     keeps them all on their goals is as cheap as any."""
     started = time.perf_counter()
     try:
-        record["fewest_steps"] = fewest_steps_to_success(env)
-        record["lowest_cost"] = None if record["fewest_steps"] is None else lowest_sum_of_costs(env, rested=rested)
+        record["fewest_steps"] = fewest_steps_to_success(env, deadline=deadline)
+        if record["fewest_steps"] is None:
+            record["lowest_cost"] = None
+        else:
+            record["lowest_cost"] = lowest_sum_of_costs(env, rested=rested, deadline=deadline)
         if record["lowest_cost"] is not None and any(rested):
             # a rest larger than any plan's cost: a plan pays it only if no plan keeps them
             never = env.max_episode_steps * env.n_robots + 1
-            staying = lowest_sum_of_costs(env, rested=[never if r else 0 for r in rested])
+            staying = lowest_sum_of_costs(env, rested=[never if r else 0 for r in rested], deadline=deadline)
             record["resting_robots_stay"] = staying == record["lowest_cost"]
     except SearchLimitReached as limit:
         if "lowest_cost" in record:
