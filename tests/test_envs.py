@@ -91,6 +91,31 @@ def test_window_sees_walls_robots_and_reservations():
     assert reserved[2, 2] == 1 and reserved.sum() == 1  # (1, 1) is reserved at step 1
 
 
+def test_each_robots_window_shows_the_others_in_it_and_not_itself():
+    holder = np.full((3, 5, 5), -1)
+    holder[1, 0, 4] = 0  # reserved at step 1 only: what a step from t = 0 sees
+    env = JointActionGridEnv(
+        np.zeros((5, 5), dtype=bool),
+        [(2, 2), (0, 0), (4, 3)],
+        [(0, 4), (4, 0), (1, 1)],
+        observation="window",
+        reservations=SpaceTimeReservations(holder),
+    )
+    obs, _ = env.reset(seed=0)
+    per_robot = obs.reshape(3, 3 * 25 + 2)[:, :-2].reshape(3, 3, 5, 5)
+    # robot 1's window is the whole map: the others at (0, 0) and (4, 3), (0, 4) reserved
+    walls, robots, reserved = per_robot[0]
+    assert walls.sum() == 0 and reserved[0, 4] == 1 and reserved.sum() == 1
+    assert sorted(zip(*np.nonzero(robots))) == [(0, 0), (4, 3)]
+    # robot 2 at the corner: two rows and columns of map edge; robot 1 at its window's far corner
+    walls, robots, reserved = per_robot[1]
+    assert walls[:2].all() and walls[:, :2].all() and walls[2:, 2:].sum() == 0
+    assert list(zip(*np.nonzero(robots))) == [(4, 4)] and reserved.sum() == 0
+    # robot 3 sees robot 1 two rows up and one column left, and nothing reserved
+    walls, robots, reserved = per_robot[2]
+    assert list(zip(*np.nonzero(robots))) == [(0, 1)] and walls[3:].all() and walls[:, 4].all()
+
+
 # --- rewards ---------------------------------------------------------------------------------
 def test_free_move_is_zero_and_goal_is_plus_one():
     env = single()

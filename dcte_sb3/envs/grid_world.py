@@ -138,6 +138,13 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self.observation_space = self.encoder.observation_space
         # Obstacles and reserved cells with a one-cell border of wall: the map edge needs no test.
         self._walls = np.pad(self.blocked, 1, constant_values=True)
+        # A step looks cells up by flat index: a few numpy calls per step on arrays of a few robots,
+        # whose per-call cost, not the arithmetic, is most of a step's time.
+        self._padded_width = self.grid.shape[1] + 2
+        self._flat_walls = self._walls.ravel()
+        self._robot_index = np.arange(self.n_robots)
+        self._index_starts_and_goals()
+        self._off_diagonal = ~np.eye(self.n_robots, dtype=bool)
         self._positions = self.starts.copy()
         self._previous_positions = self._positions
         self._current_potential = self._potential(self._positions)
@@ -207,6 +214,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     # --- Gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
+        self._index_starts_and_goals()  # a subclass may draw new ones for each episode
         self._positions = self.starts.copy()
         self._previous_positions = self._positions
         self._t = self.start_time
@@ -231,30 +239,37 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         """
         old = self._positions
         self._previous_positions = old
-        moving = ~self._at_goal if self.park_at_goal else np.ones(self.n_robots, dtype=bool)
-        new = old + MOVES[moves] * moving[:, None]
-
-        collided = self._walls[new[:, 0] + 1, new[:, 1] + 1]
-        new[collided] = old[collided]
+        step = MOVES[moves]
+        if self.park_at_goal:
+            step = step * ~self._at_goal[:, None]
+        new = old + step
+        cols = self.grid.shape[1]
+        old_cells = old[:, 0] * cols + old[:, 1]
+        # the padded grid's flat index of (row, col) is that of (row + 1, col + 1)
+        collided = self._flat_walls[(new[:, 0] + 1) * self._padded_width + new[:, 1] + 1]
+        if collided.any():
+            new[collided] = old[collided]
+        new_cells = new[:, 0] * cols + new[:, 1]
         # Undoing one robot's move can block another that moved into its old cell, so repeat
         # until no moving robot clashes; every pass undoes at least one move.
         while True:
-            clash = self._robot_clashes(old, new)
+            clash = self._robot_clashes(old_cells, new_cells)
             if self.reservations is not None:
-                clash |= self.reservations.conflicts(self._t, old, new)
+                clash |= self.reservations.conflicts(self._t, old_cells, new_cells)
             collided |= clash
-            undo = clash & (new != old).any(axis=1)
+            undo = clash & (new_cells != old_cells)
             if not undo.any():
                 break
             new[undo] = old[undo]
+            new_cells[undo] = old_cells[undo]
 
         # a final goal counts from the step after its last reservation (goal_from) on
-        on_goal = (new == self.goals).all(axis=1) & (self._t + 1 >= self.goal_from)
+        on_goal = (new_cells == self._flat_goals) & (self._t + 1 >= self.goal_from)
         arrived = ~self._at_goal & on_goal
         # Without parking a robot may leave its goal again; it then gives its goal reward back,
         # so the goal reward of an episode is still paid once per robot and cannot be farmed.
         left = self._at_goal & ~on_goal
-        returned = (new == self.starts).all(axis=1) & (old != self.starts).any(axis=1)
+        returned = (new_cells == self._flat_starts) & (old_cells != self._flat_starts)
         rewards = np.full(self.n_robots, self.move_reward)
         rewards[returned] = self.return_to_start_reward
         rewards[arrived] = self.goal_reward
@@ -267,7 +282,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
         if self.terminate_on_hit and self.reservations is not None and not terminated:
             # A reserved robot moving onto a robot's cell: undoing the robot's move cannot help.
-            terminated = bool((self.reservations.holders(self._t + 1, new) != FREE).any())
+            terminated = bool((self.reservations.holders(self._t + 1, new_cells) != FREE).any())
         self._positions = new
         self._at_goal = at_goal
         self._t += 1
@@ -334,17 +349,21 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         """The absolute time step (``start_time`` at reset)."""
         return self._t
 
-    def _robot_clashes(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    def _index_starts_and_goals(self) -> None:
+        cols = self.grid.shape[1]
+        self._flat_starts = self.starts[:, 0] * cols + self.starts[:, 1]
+        self._flat_goals = self.goals[:, 0] * cols + self.goals[:, 1]
+
+    def _robot_clashes(self, old_cells: np.ndarray, new_cells: np.ndarray) -> np.ndarray:
+        """Which robots share a cell or swap cells with another, from flat cell indices."""
         if self.n_robots == 1:
             return np.zeros(1, dtype=bool)
-        same_cell = (new[:, None, :] == new[None, :, :]).all(axis=2)
-        swapped = (new[:, None, :] == old[None, :, :]).all(axis=2) & (old[:, None, :] == new[None, :, :]).all(axis=2)
-        pairs = same_cell | swapped
-        np.fill_diagonal(pairs, False)
-        return pairs.any(axis=1)
+        same_cell = new_cells[:, None] == new_cells[None, :]
+        swapped = (new_cells[:, None] == old_cells[None, :]) & (old_cells[:, None] == new_cells[None, :])
+        return ((same_cell | swapped) & self._off_diagonal).any(axis=1)
 
     def _potential(self, positions: np.ndarray) -> float:
-        distances = self._distances[np.arange(self.n_robots), positions[:, 0], positions[:, 1]]
+        distances = self._distances[self._robot_index, positions[:, 0], positions[:, 1]]
         return float(-distances.sum())
 
     def _observation(self) -> np.ndarray:

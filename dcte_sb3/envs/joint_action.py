@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from dcte_sb3.envs.codec import decode_joint_actions
 from dcte_sb3.envs.grid_world import GridWorldEnv
 from dcte_sb3.world.grid import Cell
 
@@ -44,6 +43,8 @@ class JointActionGridEnv(GridWorldEnv):
     def __init__(self, grid: object, starts: Sequence[Cell], goals: Sequence[Cell], **options: Any) -> None:
         super().__init__(grid, starts, goals, **options)
         self.action_space = spaces.Discrete(N_ROBOT_ACTIONS**self.n_robots)
+        self._places = N_ROBOT_ACTIONS ** np.arange(self.n_robots, dtype=np.int64)
 
     def robot_moves(self, action: int) -> np.ndarray:
-        return decode_joint_actions(np.int64(action), self.n_robots, N_ROBOT_ACTIONS)
+        # decode_joint_actions without its range checks: step has checked the action
+        return (action // self._places) % N_ROBOT_ACTIONS

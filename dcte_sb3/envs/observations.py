@@ -70,7 +70,7 @@ class ObservationEncoder(ABC):
     def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
         features = self.robot_features(positions, t).astype(np.float32, copy=False).ravel()
         if self.time_feature:
-            features = np.append(features, self._clock(t))
+            features = np.concatenate([features, [self._clock(t)]])
         return features
 
     def robot_observation_space(self) -> spaces.Space:
@@ -175,6 +175,14 @@ class LocalWindowEncoder(ObservationEncoder):
             self._reserved = np.pad(held, ((0, 0), (radius, radius), (radius, radius)), constant_values=False)
         else:
             self._reserved = None
+        # Each window is one gather of flat indices into the padded grid: a robot's window
+        # corner (its cell, in padded coordinates) plus the window's offsets, row by row.
+        self._width = self._walls.shape[1]
+        size = 2 * radius + 1
+        self._offsets = (np.arange(size)[:, None] * self._width + np.arange(size)[None, :]).ravel()
+        self._flat_walls = self._walls.ravel()
+        self._flat_reserved = None if self._reserved is None else self._reserved.reshape(len(self._reserved), -1)
+        self._centre = radius * size + radius
         super().__init__(layout, time_feature)
 
     def features_per_robot(self) -> int:
@@ -184,21 +192,20 @@ class LocalWindowEncoder(ObservationEncoder):
         return -1.0, 1.0
 
     def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
-        size = 2 * self.radius + 1
-        occupied = np.zeros_like(self._walls)
-        occupied[positions[:, 0] + self.radius, positions[:, 1] + self.radius] = True
-        if self._reserved is not None:
-            reserved = self._reserved[min(t + 1, len(self._reserved) - 1)]
-        else:
-            reserved = np.zeros_like(self._walls)
-        relative = self._relative.robot_features(positions, t)
+        cells = self._offsets.size
+        # window cell k of robot i; robot i's own cell (padded) is its window's centre
+        window = (positions[:, 0] * self._width + positions[:, 1])[:, None] + self._offsets[None, :]
+        robots = window[:, self._centre]
+        others = (window[:, :, None] == robots[None, None, :]).any(axis=2)
+        others[:, self._centre] = False
         features = np.empty((len(positions), self.features_per_robot()), dtype=np.float32)
-        for i, (row, col) in enumerate(positions):
-            window = np.s_[row : row + size, col : col + size]
-            others = occupied[window].copy()
-            others[self.radius, self.radius] = False
-            features[i, :-2] = np.concatenate([self._walls[window].ravel(), others.ravel(), reserved[window].ravel()])
-        features[:, -2:] = relative
+        features[:, :cells] = self._flat_walls[window]
+        features[:, cells : 2 * cells] = others
+        if self._flat_reserved is not None:
+            features[:, 2 * cells : 3 * cells] = self._flat_reserved[min(t + 1, len(self._flat_reserved) - 1)][window]
+        else:
+            features[:, 2 * cells : 3 * cells] = 0.0
+        features[:, -2:] = self._relative.robot_features(positions, t)
         return features
 
 

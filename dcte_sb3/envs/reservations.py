@@ -89,23 +89,20 @@ class SpaceTimeReservations:
         return cls(holder)
 
     def holders(self, t: int, cells: np.ndarray) -> np.ndarray:
-        """Holder id of each ``cells[i] = (row, col)`` at step ``t``."""
-        layer = self.holder[min(t, self.horizon - 1)]
-        return layer[cells[:, 0], cells[:, 1]]
+        """Holder id at step ``t`` of each cell, given by its flat index ``row * cols + col``."""
+        return self.holder[min(t, self.horizon - 1)].ravel()[cells]
 
     def conflicts(self, t: int, old: np.ndarray, new: np.ndarray) -> np.ndarray:
-        """Which robots moving ``old[i] -> new[i]`` during step ``t -> t+1`` hit a reservation.
+        """Which robots moving ``old[i] -> new[i]`` (flat cell indices, as :meth:`holders`)
+        during step ``t -> t+1`` hit a reservation.
 
         A vertex conflict is entering a cell held at ``t+1``; a swap conflict is trading cells
         with a holder that moves ``new[i] -> old[i]`` in the same step.
         """
         arriving = self.holders(t + 1, new)
-        vertex = arriving != FREE
         leaving_target = self.holders(t, new)
-        entering_source = self.holders(t + 1, old)
-        moved = (old != new).any(axis=1)
-        swap = moved & (leaving_target != FREE) & (leaving_target == entering_source)
-        return vertex | swap
+        swap = (old != new) & (leaving_target != FREE) & (leaving_target == self.holders(t + 1, old))
+        return (arriving != FREE) | swap
 
     def layer(self, t: int) -> np.ndarray:
         """Bool mask of the cells held at step ``t``."""
