@@ -18,6 +18,7 @@ from dcte_sb3.pipeline.replan import (
     replan_jointly,
     replan_prioritized,
 )
+from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ObstacleEvent, make_scenario
 
@@ -228,6 +229,40 @@ def test_each_group_is_told_which_robots_the_rounds_other_groups_replan():
     result = DCTEPipeline(astar_individual_paths, recording).run(scenario, RunContext(agent=None))
     assert result.success, result.failure
     assert told == {(0, 1): (2, 3), (2, 3): (0, 1)}
+
+
+@pytest.mark.parametrize("groups_per_batch", [None, 1])
+def test_a_batch_of_groups_replans_against_the_plans_of_the_batches_before_it(groups_per_batch):
+    scenario = make_scenario(
+        np.zeros((7, 7), dtype=bool),
+        [((0, 1), (2, 1)), ((1, 0), (1, 2)), ((4, 5), (6, 5)), ((5, 4), (5, 6))],
+    )
+    calls = []
+
+    def recording(problem, plan, group, conflicts, context, round_name, replanned):
+        replan = replan_prioritized(problem, plan, group, conflicts, context, round_name, replanned)
+        calls.append((tuple(group), plan, replanned, replan))
+        return replan
+
+    pipeline = DCTEPipeline(astar_individual_paths, recording, groups_per_batch=groups_per_batch)
+    result = pipeline.run(scenario, RunContext(agent=None))
+    assert result.success, result.failure
+    (first, first_plan, first_told, first_replan), (second, second_plan, second_told, _) = calls
+    assert (first, second) == ((0, 1), (2, 3))
+    # the robots of later batches are replanned this round too; those of earlier ones are done
+    assert first_told == (2, 3) and second_told == (() if groups_per_batch else (0, 1))
+    area = first_replan.area
+    spliced = splice_paths(first_plan, area.robots, area.t_start, area.t_end, first_replan.segments, area.robot_ends)
+    if groups_per_batch:
+        assert second_plan == spliced != first_plan
+    else:
+        assert second_plan == first_plan
+
+
+@pytest.mark.parametrize("groups_per_batch", [0, -1, True, 1.5])
+def test_groups_per_batch_must_be_a_positive_number_or_null(groups_per_batch):
+    with pytest.raises(ValueError, match="groups_per_batch must be a positive number of groups or null"):
+        DCTEPipeline(astar_individual_paths, replan_prioritized, groups_per_batch=groups_per_batch)
 
 
 def test_contacts_before_a_stage6_interruption_fail_the_run():

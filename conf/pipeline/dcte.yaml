@@ -12,3 +12,6 @@ max_rounds: 20         # rounds of conflict detection -> joint replanning -> spl
 # four robots (625 joint actions) did not (benchmarks/); dense clusters then need rounds.
 max_robots: 2
 max_event_replans: 5   # times new obstacles may send the robots back to stage 1
+# A round's groups replan in batches of this many, side by side; each batch's plans are spliced
+# in before the next batch replans, which then holds to them (null: all groups of a round at once).
+groups_per_batch: null

@@ -5,7 +5,8 @@
    swappable: they are exact) into groups of at most ``max_robots`` robots
 3. ``replan(problem, plan, group, conflicts, context, round_name=..., replanned=...)`` ->
    :class:`Replan`, the groups of a round side by side in the run's workers (``replanned``: the
-   robots the round's other groups replan)
+   robots the round's other groups replan), in batches of ``groups_per_batch`` whose plans are
+   spliced in before the next batch replans
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``;
    a round whose plan is one of an earlier round's (``returned_to_round`` in its
    ``path_connection`` report) turns stage 3's ``alone_first`` off for the rounds after it
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, replace
 
 from omegaconf import OmegaConf
@@ -53,6 +54,13 @@ class DCTEPipeline(Pipeline):
         round splits every cluster into disjoint groups of at most this many robots from its
         conflicts in time order (:func:`split_cluster`), which replan side by side.
     :param max_event_replans: times new obstacles may send the robots back to planning.
+    :param groups_per_batch: a round's groups replan in batches of this many, side by side; each
+        batch's plans are spliced in before the next batch replans, whose groups then hold to
+        them like any confirmed path (``None``: all of a round's groups at once). Groups that
+        replan side by side know nothing of each other's new paths, and on maze-32-32-2 at 32
+        robots two thirds of a round's groups were robots that two groups of the round before
+        had replanned (benchmarks/). The batches, not the workers, decide what each group sees,
+        so a run's result does not depend on ``n_jobs``.
     """
 
     plan_individually: Callable[..., IndividualPaths]
@@ -60,12 +68,21 @@ class DCTEPipeline(Pipeline):
     max_rounds: int = 20
     max_robots: int = 2
     max_event_replans: int = 5
+    groups_per_batch: int | None = None
     name: str = "dcte"
 
     def __post_init__(self) -> None:
         if self.max_robots < 2:
             raise ValueError(
                 f"max_robots must be at least 2 (a joint replanning needs two robots), got {self.max_robots}"
+            )
+        if self.groups_per_batch is not None and (
+            isinstance(self.groups_per_batch, bool)
+            or not isinstance(self.groups_per_batch, int)
+            or self.groups_per_batch < 1
+        ):
+            raise ValueError(
+                f"groups_per_batch must be a positive number of groups or null, got {self.groups_per_batch!r}"
             )
         if getattr(self.replan, "func", None) is replan_jointly:
             check_joint_settings(**self.replan.keywords)
@@ -112,17 +129,24 @@ class DCTEPipeline(Pipeline):
             if not conflicts:
                 return plan, None
             name = f"{prefix}stage3_round{round_number}"
-            context.check_deadline(name)
-            replans = self._replan_groups(stage3, problem, plan, groups, conflicts, context, name)
             failed = []
-            for group, replan in zip(groups, replans):
-                stages.append(replan.report)
-                areas.append(replan.area)
-                if replan.segments is None:
-                    failed.append(group)
-                    continue
-                area = replan.area
-                plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+            batch = len(groups) if self.groups_per_batch is None else self.groups_per_batch
+            for first in range(0, len(groups), batch):
+                context.check_deadline(name)
+                if first:
+                    conflicts = detect_conflicts(plan)  # with the earlier batches' plans spliced in
+                later = {robot for group in groups[first + batch :] for robot in group}
+                replans = self._replan_groups(
+                    stage3, problem, plan, groups[first : first + batch], conflicts, context, name, later
+                )
+                for group, replan in zip(groups[first : first + batch], replans):
+                    stages.append(replan.report)
+                    areas.append(replan.area)
+                    if replan.segments is None:
+                        failed.append(group)
+                        continue
+                    area = replan.area
+                    plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
             if len(failed) == len(groups):
                 # Nothing changed, so another round would pose the same problems again.
                 robots_text = "; ".join(", ".join(str(robot + 1) for robot in group) for group in failed)
@@ -149,15 +173,17 @@ class DCTEPipeline(Pipeline):
         conflicts: Sequence[Conflict],
         context: RunContext,
         round_name: str,
+        replanned_later: Collection[int] = (),
     ) -> list[Replan]:
-        """Stage 3 for every group of a round, in the run's workers (``context.workers``).
+        """Stage 3 for every group of a batch, in the run's workers (``context.workers``).
 
-        Every group replans against the round's plan, whatever the order or the number of
+        Every group replans against the same plan, whatever the order or the number of
         workers, so the result does not depend on the workers; conflicts between the new
-        segments of two groups are the next round's. Finished groups are read from the run's
-        cache when a resumed run has done them.
+        segments of two groups are the next batch's or round's. ``replanned_later``: the robots
+        that the round's later batches replan. Finished groups are read from the run's cache
+        when a resumed run has done them.
         """
-        in_groups = {robot for group in groups for robot in group}
+        in_groups = {robot for group in groups for robot in group} | set(replanned_later)
         jobs = [
             _GroupJob(
                 index,
