@@ -73,6 +73,9 @@ def test_the_independent_check_is_not_blind():
 
 PIPELINES = {
     "dcte (A*, prioritized)": DCTEPipeline(astar_individual_paths, replan_prioritized),
+    "dcte (A*, prioritized, one group at a time)": DCTEPipeline(
+        astar_individual_paths, replan_prioritized, groups_per_batch=1
+    ),
     "cbs": CBSPipeline(time_limit_s=5),
 }
 
