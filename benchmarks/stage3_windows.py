@@ -107,6 +107,11 @@ VARIANTS = {
     # a reserved robot running into a robot of the window ends the episode (a collision no
     # undone move resolves), instead of the episode going on from a state no plan may pass
     "hit ends the episode": {"joint_env": {"terminate_on_hit": True}},
+    # stage 3's retries (the agent's joint_retry_model) with the hit ending the episode
+    "16 gradient steps, hit ends the episode": {
+        "joint_model": {"gradient_steps": 16},
+        "joint_env": {"terminate_on_hit": True},
+    },
     "one robot alone, no return penalty": {
         "replan": {"max_attempts": 0, "alone_attempts": 1},
         "joint_env": {"return_to_start_reward": 0.0},

@@ -630,6 +630,30 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
     assert all("retry_model" not in a for a in replan.report.details["attempts"])
 
 
+@pytest.mark.parametrize("retry_model", [{"gradient_steps": 16}, {}], ids=["with the retry model", "alone"])
+def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry_env(monkeypatch, retry_model):
+    problem, plan = corridor()
+    envs = []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    preset = agent()
+    preset.joint_retry_model = retry_model
+    preset.joint_retry_env = {"terminate_on_hit": True}
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0), alone_attempts=1
+    )
+    assert replan.segments is None
+    attempts = replan.report.details["attempts"]
+    # three joint attempts, then a robot alone: the alone env is the area's own
+    assert [env.terminate_on_hit for env in envs] == [False, True, True, False]
+    assert [a.get("retry_env") for a in attempts] == [
+        None,
+        {"terminate_on_hit": True},
+        {"terminate_on_hit": True},
+        None,
+    ]
+    assert "alone" in attempts[3]
+
+
 def test_a_retry_model_that_is_not_a_mapping_is_refused():
     with pytest.raises(ValueError, match="retry_model must be a mapping"):
         check_joint_settings(retry_model=16)

@@ -396,7 +396,9 @@ def replan_jointly(
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
         learned no plan, over the agent's ``joint_retry_model`` section (both empty: the same
         model for every attempt); the attempt record has ``retry_model`` (the model arguments
-        that differ from the first attempts') where they apply.
+        that differ from the first attempts') where they apply. The joint trainings of those
+        attempts also take the agent's ``joint_retry_env`` section over the env options
+        (``retry_env`` in the attempt record).
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
 
@@ -418,8 +420,9 @@ def replan_jointly(
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
     agent, options = joint_agent(context.agent, model, env)
-    retry_agent, _ = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
+    retry_agent, retry_options = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
     retried = model_changes(agent, retry_agent)
+    retried_env = {key: value for key, value in retry_options.items() if options.get(key) != value}
     partners = conflict_partners(cluster, conflicts)
     if partners:
         details["unconfirmed"] = [robot + 1 for robot in partners]
@@ -574,9 +577,15 @@ def replan_jointly(
                 record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
             make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         attempt_agent = agent
-        if retried and trainings:
+        if (retried or retried_env) and trainings:
             attempt_agent = retry_agent
-            record["retry_model"] = retried
+            if retried:
+                record["retry_model"] = retried
+            if retried_env and alone is None:
+                record["retry_env"] = retried_env
+                make_env = functools.partial(
+                    area_env, area_options | retried_env, confirmed_paths_as, safety_margin, unconfirmed
+                )
         make_model = model_factory(attempt_agent)
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
             eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)

@@ -51,7 +51,8 @@ def joint_agent(
     agent's ``joint_model`` and ``joint_env`` sections, over its ``model`` and ``env``.
 
     With ``retry`` (stage 3's attempts after a training that learned no plan), the agent's
-    ``joint_retry_model`` section goes over ``joint_model``, and ``retry_model`` over ``model``.
+    ``joint_retry_model`` section goes over ``joint_model``, and ``retry_model`` over ``model``;
+    its ``joint_retry_env`` section goes over ``env``.
     """
     joint = agent.copy()
     # Hydra's configs are in struct mode: without this, a joint_model key that model lacks
@@ -66,6 +67,8 @@ def joint_agent(
         sections.append(retry_model or {})
     joint.model = OmegaConf.merge(*sections)
     options = env_options(agent) | dict(agent.get("joint_env") or {}) | dict(env or {})
+    if retry:
+        options |= dict(agent.get("joint_retry_env") or {})
     return joint, options
 
 
