@@ -534,6 +534,7 @@ def replan_jointly(
                 ):
                     alone = candidate
         first_alone = alone is not None and not splitting
+        retrying = bool((retried or retried_env) and trainings)
         # An area without a joint env or plan is left at once, untrained: it is no attempt, and
         # a new seed would not change it. One that trains gets seeds_per_area attempts; a robot
         # alone first is none of them, and the group trains on the same area after it.
@@ -575,17 +576,15 @@ def replan_jointly(
             ):
                 area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
                 record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
+            if retrying and retried_env:
+                area_options = area_options | retried_env
+                record["retry_env"] = retried_env
             make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
         attempt_agent = agent
-        if (retried or retried_env) and trainings:
+        if retrying:
             attempt_agent = retry_agent
             if retried:
                 record["retry_model"] = retried
-            if retried_env and alone is None:
-                record["retry_env"] = retried_env
-                make_env = functools.partial(
-                    area_env, area_options | retried_env, confirmed_paths_as, safety_margin, unconfirmed
-                )
         make_model = model_factory(attempt_agent)
         if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
             eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
