@@ -162,6 +162,46 @@ def test_default_step_limit_scales_with_distance():
     assert single().max_episode_steps == 2 * 3 + 10
 
 
+def test_exploring_starts_draw_free_cells_no_farther_from_the_goal_and_never_the_goal():
+    grid = np.zeros((3, 4), dtype=bool)
+    grid[1, 1:] = True
+    grid[2, 2] = True  # (2, 3) is walled in: it cannot reach the goal
+    # from (0, 2) the goal (2, 0) is 4 steps away; (0, 3) is 5
+    env = SingleRobotGridEnv(grid, (0, 2), (2, 0), exploring_starts=1.0, observation="cell")
+    reachable = {(0, 0), (0, 1), (0, 2), (1, 0), (2, 1)}
+    drawn = set()
+    for seed in range(100):
+        observation, info = env.reset(seed=seed)
+        drawn.add(tuple(env.starts[0]))
+        row, col = env.starts[0]
+        assert tuple(info["positions"][0]) == (row, col) and int(np.asarray(observation).ravel()[0]) == row * 4 + col
+    assert drawn == reachable
+    env.reset(seed=7)
+    first = tuple(env.starts[0])
+    env.reset(seed=7)
+    assert tuple(env.starts[0]) == first  # the env's own generator draws them
+    half = SingleRobotGridEnv(grid, (0, 2), (2, 0), exploring_starts=0.5)
+    starts = []
+    for seed in range(40):
+        half.reset(seed=seed)
+        starts.append(tuple(half.starts[0]))
+    assert 5 < starts.count((0, 2)) < 35 and len(set(starts)) > 1
+    assert {tuple(single().reset(seed=seed)[1]["positions"][0]) for seed in range(5)} == {(0, 0)}
+    gymnasium_check_env(SingleRobotGridEnv(grid, (0, 0), (2, 0), exploring_starts=0.9))
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, True])
+def test_exploring_starts_must_be_a_probability(value):
+    with pytest.raises(ValueError, match="exploring_starts must be a probability in"):
+        single(exploring_starts=value)
+
+
+def test_exploring_starts_refuse_space_time_reservations():
+    reservations = SpaceTimeReservations.from_paths([[(2, 2)]], (3, 4))
+    with pytest.raises(ValueError, match="exploring_starts cannot be used with space-time reservations"):
+        single(exploring_starts=0.5, reservations=reservations)
+
+
 def test_reward_values_are_configurable():
     env = single(goal_reward=10.0, move_reward=-0.1)
     assert env.step(RIGHT)[1] == pytest.approx(-0.1)

@@ -79,11 +79,40 @@ from dcte_sb3.world.grid import Cell
 
 
 class SingleRobotGridEnv(GridWorldEnv):
-    """One robot from ``start`` to ``goal`` on ``grid`` (True = obstacle); see the module docstring."""
+    """One robot from ``start`` to ``goal`` on ``grid`` (True = obstacle); see the module docstring.
 
-    def __init__(self, grid: object, start: Cell, goal: Cell, **options: Any) -> None:
+    :param exploring_starts: the probability that an episode starts on a random free cell no
+        farther from the goal than ``start`` (every cell of a shortest path is one; never the
+        goal itself) instead of on ``start``: exploring starts (Sutton and Barto), for training,
+        so that the far end of a long path is visited before the near end is learned. The draw
+        uses the env's own generator (``reset(seed=...)``); ``env.starts`` is the episode's
+        start. Not with ``reservations``, whose cells at the first step a random start could
+        stand in.
+    """
+
+    def __init__(self, grid: object, start: Cell, goal: Cell, *, exploring_starts: float = 0.0, **options: Any) -> None:
+        if isinstance(exploring_starts, bool) or not 0.0 <= exploring_starts <= 1.0:
+            raise ValueError(f"exploring_starts must be a probability in [0, 1], got {exploring_starts!r}")
+        if exploring_starts and options.get("reservations") is not None:
+            raise ValueError("exploring_starts cannot be used with space-time reservations")
         super().__init__(grid, [start], [goal], **options)
         self.action_space = spaces.Discrete(4)
+        self.exploring_starts = float(exploring_starts)
+        self._start = self.starts.copy()
+        # distance 0 is the goal, and unreachable cells (walls too) have -1
+        distances = self._distances[0]
+        self._exploring_cells = np.argwhere((distances > 0) & (distances <= distances[tuple(self._start[0])]))
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        if not self.exploring_starts:
+            return super().reset(seed=seed, options=options)
+        # Seed first: the start is drawn with the env's own generator.
+        super(GridWorldEnv, self).reset(seed=seed)
+        start = self._start
+        if self.np_random.random() < self.exploring_starts:
+            start = self._exploring_cells[self.np_random.integers(len(self._exploring_cells))][None]
+        self.starts = start.copy()
+        return super().reset(seed=None, options=options)
 
     def robot_moves(self, action: int) -> np.ndarray:
         return np.array([action], dtype=np.int64)

@@ -46,10 +46,12 @@ def train_on_grid(
     lowest_cost: int | None = None,
     give_up_after: int | None = None,
     refine: Callable[[GreedyRollout], GreedyRollout] | None = None,
+    make_eval_env: Callable[[], GridWorldEnv] | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
-    Greedy rollouts on a separate copy every ``check_freq`` steps give the path; with
+    Greedy rollouts on a separate env every ``check_freq`` steps give the path: ``make_eval_env()``,
+    by default ``make_env()`` (another where the training episodes start elsewhere); with
     ``patience`` set, training stops early once that path stops improving. ``model_path``, if
     given, is where the trained model is saved (SB3's ``save``). Past ``deadline`` training
     stops at the next step and :class:`TimeLimitReached` is raised, naming ``tb_log_name``.
@@ -64,7 +66,7 @@ def train_on_grid(
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed, vec_env_cls=GridDummyVecEnv)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
     callback = GreedyPathCallback(
-        make_env(),
+        (make_eval_env or make_env)(),
         check_freq=check_freq,
         patience=patience,
         lowest_cost=lowest_cost,
