@@ -24,8 +24,8 @@ import torch as th
 from hydra import compose, initialize_config_dir
 
 from dcte_sb3.config import CONF_DIR
-from dcte_sb3.envs import SingleRobotGridEnv
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.pipeline.individual import single_robot_envs
+from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world import distance_map, load_scenario
 
@@ -47,7 +47,6 @@ def main() -> None:
     print("| scenario | robot | shortest | first solved at | trained steps | path kept | s | first / (500 d + 2000) |")
     print("|---|---|---|---|---|---|---|---|")
     ratios = []
-    options = env_options(agent)
     for name in args.scenarios:
         scenario = load_scenario(name, num_robots=args.robots)
         for robot, spec in enumerate(scenario.robots):
@@ -55,9 +54,11 @@ def main() -> None:
             if shortest == 0:
                 continue
             started = time.perf_counter()
+            make_env, make_eval_env = single_robot_envs(agent, scenario.grid, spec.start, spec.goal)
             result = train_on_grid(
-                lambda grid=scenario.grid, spec=spec: SingleRobotGridEnv(grid, spec.start, spec.goal, **options),
+                make_env,
                 model_factory(agent),
+                make_eval_env=make_eval_env,
                 total_timesteps=args.budget,
                 n_envs=int(agent.n_envs),
                 seed=robot,

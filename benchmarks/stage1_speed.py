@@ -25,9 +25,8 @@ import yaml
 from omegaconf import OmegaConf
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.envs import SingleRobotGridEnv
-from dcte_sb3.pipeline.individual import robot_seed, single_robot_budget
-from dcte_sb3.rl.agent import env_options, model_factory
+from dcte_sb3.pipeline.individual import robot_seed, single_robot_budget, single_robot_envs
+from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world import load_scenario
 from dcte_sb3.world.grid import distance_map
@@ -48,9 +47,11 @@ def train(agent, scenario, robot: int, seed: int) -> tuple[int, int | None, int,
     shortest = int(distance_map(scenario.grid, goal)[start])
     early = agent.early_stopping
     began = time.perf_counter()
+    make_env, make_eval_env = single_robot_envs(agent, scenario.grid, start, goal)
     result = train_on_grid(
-        lambda: SingleRobotGridEnv(scenario.grid, start, goal, **env_options(agent)),
+        make_env,
         model_factory(agent),
+        make_eval_env=make_eval_env,
         total_timesteps=single_robot_budget(agent, shortest),
         n_envs=int(agent.n_envs),
         seed=robot_seed(seed, robot),

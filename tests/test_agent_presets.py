@@ -4,6 +4,7 @@ from omegaconf import OmegaConf, open_dict
 from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import scenario_env
+from dcte_sb3.pipeline.individual import exploring_starts, single_robot_envs
 from dcte_sb3.rl.agent import env_options, joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
 
@@ -59,6 +60,31 @@ def test_training_with_early_stopping_finds_the_shortest_path(paper3):
     assert result.best is not None and result.best.steps == 9
     assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)
     assert result.env_steps < agent.single_robot_timesteps  # stopped early
+
+
+def test_a_robot_trained_only_from_exploring_starts_learns_its_path_from_its_start(paper3):
+    agent = load_group_config("agent", "tuned")
+    agent.single_robot_exploring_starts = 1.0  # no training episode starts on the robot's start
+    start, goal = paper3.starts[2], paper3.goals[2]
+    make_env, make_eval_env = single_robot_envs(agent, paper3.grid, start, goal)
+    assert make_env().exploring_starts == 1.0 and make_eval_env().exploring_starts == 0.0
+    result = train_on_grid(
+        make_env,
+        model_factory(agent),
+        make_eval_env=make_eval_env,
+        total_timesteps=agent.single_robot_timesteps,
+        n_envs=agent.n_envs,
+        seed=0,
+        check_freq=agent.early_stopping.check_freq,
+        patience=agent.early_stopping.patience,
+    )
+    assert result.best is not None and result.best.steps == 9
+    assert result.best.path()[0] == start and result.best.path()[-1] == goal
+
+
+def test_stage_1s_exploring_starts_are_the_tuned_presets_and_not_the_papers():
+    assert exploring_starts(load_group_config("agent", "tuned")) == 0.9
+    assert exploring_starts(load_group_config("agent", "paper")) == 0.0
 
 
 def test_the_qrdqn_preset_is_the_tuned_one_but_for_its_learner():

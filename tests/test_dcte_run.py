@@ -246,6 +246,10 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
         ("tracker.control_hz=70", "tracker control_hz must divide 240"),
         ("agent.env.observation=onehot", "agent.model (stage 1): EmbeddingMlpPolicy needs Discrete"),
         ("pipeline.replan.give_up_steps=0", "give_up_steps must be at least 1 or null, got 0"),
+        (
+            "agent.single_robot_exploring_starts=2",
+            "agent.single_robot_exploring_starts must be a probability in [0, 1], got 2",
+        ),
         ("pipeline.replan.max_conflict_steps=-1", "max_conflict_steps must be at least 0 or null, got -1"),
         ("agent.model.policy=CnnPolicy", "agent.model (stage 1): NatureCNN must be used with a gym.spaces.Box"),
     ],

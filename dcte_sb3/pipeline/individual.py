@@ -8,7 +8,7 @@ the run's workers (:mod:`dcte_sb3.pipeline.workers`); the greedy rollout is the 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +21,7 @@ from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.rl.agent import check_model, env_options, model_factory
+from dcte_sb3.rl.agent import AgentConfigError, check_model, env_options, model_factory
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.world.grid import Cell, distance_map
 
@@ -54,6 +54,39 @@ def single_robot_budget(agent: DictConfig, shortest: int) -> int:
     return int(agent.single_robot_timesteps) + int(per_step) * int(shortest)
 
 
+def exploring_starts(agent: DictConfig) -> float:
+    """The agent's ``single_robot_exploring_starts`` (0 if unset), checked as bad input."""
+    value = agent.get("single_robot_exploring_starts")
+    if value is None:
+        return 0.0
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+        raise AgentConfigError(f"agent.single_robot_exploring_starts must be a probability in [0, 1], got {value!r}")
+    return float(value)
+
+
+def single_robot_envs(
+    agent: DictConfig, grid: np.ndarray, start: Cell, goal: Cell
+) -> tuple[Callable[[], SingleRobotGridEnv], Callable[[], SingleRobotGridEnv]]:
+    """The env factories of a robot's training and of its greedy rollouts, from the agent's
+    ``env`` options: the training envs start an episode elsewhere with probability
+    ``single_robot_exploring_starts`` (default 0), the rollouts always from ``start``.
+
+    On a long path the greedy rollout otherwise reaches the far cells only once the near ones are
+    learned (about one cell per target update, benchmarks/README.md); with 0.9 stage 1 took
+    half the env steps on maze-32-32-2 (benchmarks/).
+    """
+    options = env_options(agent)
+    exploring = exploring_starts(agent)
+
+    def make_env() -> SingleRobotGridEnv:
+        return SingleRobotGridEnv(grid, start, goal, exploring_starts=exploring, **options)
+
+    def make_eval_env() -> SingleRobotGridEnv:
+        return SingleRobotGridEnv(grid, start, goal, **options)
+
+    return make_env, make_eval_env
+
+
 @dataclass(frozen=True)
 class _RobotJob:
     grid: np.ndarray
@@ -72,11 +105,12 @@ class _RobotJob:
 
 def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
     th.set_num_threads(1)
-    options = env_options(job.agent)
+    make_env, make_eval_env = single_robot_envs(job.agent, job.grid, job.start, job.goal)
     early = job.agent.early_stopping
     result = train_on_grid(
-        lambda: SingleRobotGridEnv(job.grid, job.start, job.goal, **options),
+        make_env,
         model_factory(job.agent),
+        make_eval_env=make_eval_env,
         total_timesteps=single_robot_budget(job.agent, job.shortest),
         n_envs=int(job.agent.n_envs),
         seed=job.seed,
@@ -185,8 +219,8 @@ def learn_individual_paths(
     jobs.sort(key=lambda job: job.shortest, reverse=True)
     if jobs:
         first = jobs[0]
-        env = SingleRobotGridEnv(first.grid, first.start, first.goal, **env_options(context.agent))
-        check_model(context.agent, env, "agent.model (stage 1)")
+        make_env, _ = single_robot_envs(context.agent, first.grid, first.start, first.goal)
+        check_model(context.agent, make_env(), "agent.model (stage 1)")
     context.workers.run(_learn_one, jobs, finished, context.run_dir)
     env_steps = 0
     per_robot = {}
