@@ -46,28 +46,13 @@ def test_unknown_preset_names_the_available_ones():
         load_group_config("agent", "fast")
 
 
-def test_training_with_early_stopping_finds_the_shortest_path(paper3):
+@pytest.mark.parametrize("exploring", [0.0, 1.0])  # 1.0: no training episode starts on the robot's start
+def test_stage_1s_training_with_early_stopping_finds_the_shortest_path_from_the_start(paper3, exploring):
     agent = load_group_config("agent", "tuned")
-    result = train_on_grid(
-        lambda: scenario_env(paper3, "single", 2, **env_options(agent)),
-        model_factory(agent),
-        total_timesteps=agent.single_robot_timesteps,
-        n_envs=agent.n_envs,
-        seed=0,
-        check_freq=agent.early_stopping.check_freq,
-        patience=agent.early_stopping.patience,
-    )
-    assert result.best is not None and result.best.steps == 9
-    assert result.best.path()[0] == (4, 0) and result.best.path()[-1] == (4, 9)
-    assert result.env_steps < agent.single_robot_timesteps  # stopped early
-
-
-def test_a_robot_trained_only_from_exploring_starts_learns_its_path_from_its_start(paper3):
-    agent = load_group_config("agent", "tuned")
-    agent.single_robot_exploring_starts = 1.0  # no training episode starts on the robot's start
+    agent.single_robot_exploring_starts = exploring
     start, goal = paper3.starts[2], paper3.goals[2]
     make_env, make_eval_env = single_robot_envs(agent, paper3.grid, start, goal)
-    assert make_env().exploring_starts == 1.0 and make_eval_env().exploring_starts == 0.0
+    assert make_env().exploring_starts == exploring and make_eval_env().exploring_starts == 0.0
     result = train_on_grid(
         make_env,
         model_factory(agent),
@@ -79,7 +64,8 @@ def test_a_robot_trained_only_from_exploring_starts_learns_its_path_from_its_sta
         patience=agent.early_stopping.patience,
     )
     assert result.best is not None and result.best.steps == 9
-    assert result.best.path()[0] == start and result.best.path()[-1] == goal
+    assert result.best.path()[0] == start == (4, 0) and result.best.path()[-1] == goal == (4, 9)
+    assert result.env_steps < agent.single_robot_timesteps  # stopped early
 
 
 def test_stage_1s_exploring_starts_are_the_tuned_presets_and_not_the_papers():

@@ -66,9 +66,10 @@ n_envs: 8                        # batched envs: the per-step cost of SB3's loop
 # times what the preset needed to a first solved path on MovingAI rooms; paper: 16,000 for all)
 single_robot_timesteps: 16000
 single_robot_timesteps_per_step: 1000
-# Stage 1's exploring starts: 9 of 10 training episodes start on a random free cell (the greedy
-# rollouts from the robot's start). On a long path the far cells were otherwise reached only
-# once the near ones were learned: half the env steps on maze-32-32-2 (benchmarks/).
+# Stage 1's exploring starts: 9 of 10 training episodes start on a random free cell no farther
+# from the goal than the robot's start (the greedy rollouts from its start). On a long path the
+# far cells were otherwise reached only once the near ones were learned: a third to a half of
+# the env steps on maze-32-32-2 (benchmarks/).
 single_robot_exploring_starts: 0.9
 joint_timesteps: 30000
 early_stopping:

@@ -72,8 +72,8 @@ def single_robot_envs(
     ``single_robot_exploring_starts`` (default 0), the rollouts always from ``start``.
 
     On a long path the greedy rollout otherwise reaches the far cells only once the near ones are
-    learned (about one cell per target update, benchmarks/README.md); with 0.9 stage 1 took
-    half the env steps on maze-32-32-2 (benchmarks/).
+    learned (about one cell per target update, benchmarks/README.md); with 0.9 stage 1 took a
+    third to a half of the env steps on maze-32-32-2 (benchmarks/).
     """
     options = env_options(agent)
     exploring = exploring_starts(agent)
