@@ -396,6 +396,11 @@ def test_a_negative_patience_above_the_lowest_cost_is_refused():
         check_joint_settings(patience_above_lowest=-1)
 
 
+def test_a_negative_number_of_steps_above_which_a_blocker_is_sought_is_refused():
+    with pytest.raises(ValueError, match="blocker_above_steps must be at least 0 or null, got -2"):
+        check_joint_settings(blocker_above_steps=-2)
+
+
 @pytest.mark.parametrize("count", [True, -1])
 def test_stage3_refuses_a_number_of_more_partners_that_is_no_count(count):
     with pytest.raises(ValueError, match=f"reroute_more_partners must be a number of robots .*, got {count}"):
@@ -966,29 +971,67 @@ def siding_taken():
     return problem, plan
 
 
-@pytest.mark.parametrize("unconfirm", [True, False])
-def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkeypatch, unconfirm):
+@pytest.mark.parametrize("when", ["first area", "where nothing trains", "plan without it too long", "never"])
+def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkeypatch, when):
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
     envs = []
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
     context = RunContext(agent=agent(), seed=0)
-    replan = replan_jointly(
-        problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=unconfirm
-    )
+    settings = {
+        "first area": {},  # the default: the first area has no plan, which is above any steps
+        "where nothing trains": {"blocker_above_steps": None},
+        # without robot 3 the first area's plan takes 6 steps: too many to leave it out at once
+        "plan without it too long": {"blocker_above_steps": 5},
+        "never": {"unconfirm_blocker": False},
+    }[when]
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, **settings)
     details = replan.report.details
     attempts = details["attempts"]
     assert replan.segments is None
-    # both areas, jointly and for each robot alone, without a plan and untrained
-    assert [a["result"].startswith("no ") and "not trained" in a["result"] for a in attempts[:4]] == [True] * 4
-    if not unconfirm:
+    if when == "first area":
+        assert attempts[0]["fewest_steps"] is None
+        assert attempts[0]["result"] == "not trained: robot 3 left out of the confirmed paths"
+        left_out_from = 1
+    else:
+        # both areas, jointly and for each robot alone, without a plan and untrained
+        assert [a["result"].startswith("no ") and "not trained" in a["result"] for a in attempts[:4]] == [True] * 4
+        left_out_from = 4
+    if when == "never":
         assert len(attempts) == 4 and not envs and "unconfirmed_blocker" not in details
         return
     assert details["unconfirmed_blocker"] == 3 and details["unconfirmed"] == [3]
-    # then the first area again, trained without robot 3's rest: a 4-step plan there
-    assert attempts[4]["t"] == attempts[0]["t"] and attempts[4]["fewest_steps"] is not None
+    # then the first area again, trained without robot 3's rest: a plan there
+    assert attempts[left_out_from]["t"] == attempts[0]["t"] and attempts[left_out_from]["fewest_steps"] is not None
     assert len(envs) >= 1 and all(env.reservations is None for env in envs)
+
+
+@pytest.mark.parametrize("above", [None, 3, 9])
+def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_above_the_steps(monkeypatch, above):
+    """The corridor's first area holds a 4-step plan with robot 3's crossing confirmed, and one
+    as short without it: above 3 steps the blocker is sought and kept, else not sought at all."""
+    problem, plan = corridor()
+    conflicts = detect_conflicts(plan)
+    envs, sought = [], []
+    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    seek = replan_module._blocking_robot
+
+    def blocking_robot(*args):
+        found = seek(*args)
+        sought.append(found)
+        return found
+
+    monkeypatch.setattr(replan_module, "_blocking_robot", blocking_robot)
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(
+        problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=1, blocker_above_steps=above
+    )
+    attempts = replan.report.details["attempts"]
+    assert attempts[0]["fewest_steps"] == 4 and "env_steps" in attempts[0]  # trained at once
+    assert sought == ([(2, 4)] if above == 3 else [])
+    assert "unconfirmed_blocker" not in replan.report.details
+    assert envs and all(env.reservations is not None for env in envs)
 
 
 def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatch, deadline_after_checks):
@@ -1012,7 +1055,8 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
     monkeypatch.setattr(replan_module, "_blocking_robot", blocking_robot)
     context = RunContext(agent=agent(), seed=0, deadline=deadline_after_checks(areas.checked))
     with pytest.raises(TimeLimitReached, match="reached in an exhaustive search"):
-        replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2)
+        # sought where nothing trained, after every area's searches
+        replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, blocker_above_steps=None)
     assert calls == ["sought"]  # the deadline passed in its search
 
 
@@ -1021,7 +1065,7 @@ def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_t
     problem, plan = corridor()
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing())
     looked = []
-    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: looked.append(args) or 2)
+    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: looked.append(args) or (2, 1))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=1, max_areas=1)
     assert replan.segments is None and not looked and "unconfirmed_blocker" not in replan.report.details

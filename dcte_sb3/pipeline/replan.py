@@ -229,6 +229,7 @@ def check_joint_settings(
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
     reroute_more_partners: int | None = 0,
+    blocker_above_steps: int | None = None,
     retry_model: Any = None,
     **_other: Any,
 ) -> None:
@@ -249,6 +250,8 @@ def check_joint_settings(
         raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
     if max_conflict_steps is not None and max_conflict_steps < 0:
         raise ValueError(f"max_conflict_steps must be at least 0 or null, got {max_conflict_steps}")
+    if blocker_above_steps is not None and blocker_above_steps < 0:
+        raise ValueError(f"blocker_above_steps must be at least 0 or null, got {blocker_above_steps}")
     if patience_above_lowest is not None and patience_above_lowest < 0:
         raise ValueError(f"patience_above_lowest must be at least 0 or null, got {patience_above_lowest}")
     if rested_leave_reward > 0:
@@ -291,6 +294,7 @@ def replan_jointly(
     confirm_idle_partners: bool = False,
     initial_exploration_per_step: float | None = 0.1,
     unconfirm_blocker: bool = True,
+    blocker_above_steps: int | None = 9,
     env: dict[str, Any] | None = None,
     model: dict[str, Any] | None = None,
     retry_model: dict[str, Any] | None = None,
@@ -391,6 +395,17 @@ def replan_jointly(
         the two. Only groups that would fail untrained change: on room-32-32-4 at 32 robots such
         a pair ended a run, its way held shut by a robot resting on its goal (benchmarks/).
         Needs ``search_areas``.
+    :param blocker_above_steps: with ``unconfirm_blocker``, also where the first area's shortest
+        joint plan with the others' paths confirmed takes more than this many joint steps, or
+        there is none, and leaving that one robot out of them gives one of at most this many: the
+        robot is left out from the first attempt on (the record's ``unconfirmed_blocker``;
+        ``None``: only where nothing trains, as above). The joint learner solved 99.7 % of the
+        trained areas whose shortest plan took at most 7 steps, 89 % at 8 or 9, half at 10 to 13
+        and none of 7 from 20 up; on room-32-32-4 at 32 robots the pairs that ended runs waited in
+        doors for a robot whose path, left out, gave a 7-step plan in the first area instead of
+        none or 21 to 30 steps in a larger one. Leaving out robots for 8- and 9-step plans as
+        well, three robots of a maze took turns leaving each other out, a pair a round, until
+        ``max_rounds`` (benchmarks/).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
@@ -416,6 +431,7 @@ def replan_jointly(
         patience_above_lowest=patience_above_lowest,
         rested_leave_reward=rested_leave_reward,
         reroute_more_partners=reroute_more_partners,
+        blocker_above_steps=blocker_above_steps,
     )
     start = time.perf_counter()
     details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
@@ -440,6 +456,7 @@ def replan_jointly(
     area_index = seeds_on_area = 0
     splitting = False
     blocker_sought = not (unconfirm_blocker and search_areas)
+    seek_blocker_first = not blocker_sought and blocker_above_steps is not None
     while True:
         spent = False
         if not splitting and (trainings >= max_attempts or area_index >= max_areas):
@@ -461,9 +478,7 @@ def replan_jointly(
                 )
             if blocker is None:
                 break
-            partners = (*partners, blocker)
-            details["unconfirmed_blocker"] = blocker + 1
-            details["unconfirmed"] = [robot + 1 for robot in partners]
+            partners = _unconfirm(details, partners, blocker[0])
             splitting, area_index, seeds_on_area = False, 0, 0
             continue
         attempt = len(details["attempts"])
@@ -500,6 +515,17 @@ def replan_jointly(
             lowest_cost = int(probe.shortest_distances.sum())
             if search_areas:
                 lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
+                fewest = record.get("fewest_steps", 0)
+                if seek_blocker_first and area_index == 0 and (fewest is None or fewest > blocker_above_steps):
+                    seek_blocker_first = False
+                    blocker = _blocking_robot(
+                        problem, plan, area, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                    )
+                    if blocker is not None and blocker[1] <= blocker_above_steps:
+                        blocker_sought = True
+                        partners = _unconfirm(details, partners, blocker[0])
+                        record["result"] = f"not trained: robot {blocker[0] + 1} left out of the confirmed paths"
+                        continue
                 if lowest_cost is None:
                     record["result"] = "no joint plan in this area (exhaustive search): not trained"
                     area_index, seeds_on_area = area_index + 1, 0
@@ -828,11 +854,12 @@ def _blocking_robot(
     safety_margin: int,
     partners: Sequence[int],
     deadline: Deadline | None = None,
-) -> int | None:
+) -> tuple[int, int] | None:
     """The confirmed robot without whose path ``area`` holds the shortest joint plan (by the
-    search: the fewest joint steps, then the lowest sum of costs, then the lowest number), or
-    ``None`` when leaving out no single robot gives one. Only robots that are in the area's
-    cells at some step of its window (or rest there after their paths end) are tried."""
+    search: the fewest joint steps, then the lowest sum of costs, then the lowest number), and
+    that plan's joint steps, or ``None`` when leaving out no single robot gives one. Only robots
+    that are in the area's cells at some step of its window (or rest there after their paths
+    end) are tried."""
     best: tuple[tuple[int, int, int], int] | None = None
     for robot in range(plan.n_robots):
         if robot in area.robots or robot in partners:
@@ -849,7 +876,15 @@ def _blocking_robot(
         key = (fewest, lowest, robot)
         if best is None or key < best[0]:
             best = key, robot
-    return None if best is None else best[1]
+    return None if best is None else (best[1], best[0][0])
+
+
+def _unconfirm(details: dict[str, Any], partners: tuple[int, ...], blocker: int) -> tuple[int, ...]:
+    """``partners`` and ``blocker``, whose path the group's areas no longer hold to, as recorded."""
+    partners = (*partners, blocker)
+    details["unconfirmed_blocker"] = blocker + 1
+    details["unconfirmed"] = [robot + 1 for robot in partners]
+    return partners
 
 
 def _segment_cost(plan: Plan, robot: int, t_start: int, end: int, rested: int) -> int:

@@ -81,7 +81,9 @@ rested_leave_reward: -3.0
 # wherever the area search finds a joint plan that is, in as few joint steps as without them
 # (false: every partner is left out of the reservations). Such a partner keeps its path, and a
 # plan that ignores it is in conflict again; but on maze-32-32-2 and room-32-32-4 at 32 robots
-# the held areas gave up more often and whole runs solved no more (benchmarks/).
+# the held areas gave up more often and whole runs solved no more (benchmarks/). A run turns it
+# on for the rounds after one whose plan was an earlier round's: three robots taking turns, one
+# pair a round, each pair ignoring the third.
 confirm_idle_partners: false
 # An attempt's initial exploration rate per joint step of its area's shortest plan (the area
 # search's fewest_steps), at most the agent's (null: the agent's): 0.4 for a 4-step plan, the
@@ -97,6 +99,14 @@ initial_exploration_per_step: 0.1
 # group (false: such a group fails untrained). On room-32-32-4 at 32 robots a pair ended a run
 # so, its way held shut by a robot resting on its goal (benchmarks/).
 unconfirm_blocker: true
+# Also where the first area's shortest joint plan with the others confirmed takes more than this
+# many joint steps (or there is none), and leaving out that one robot gives one of at most this
+# many: it is left out from the first attempt (null: only where nothing trains). The joint
+# learner solved 89 % of the areas whose shortest plan took 8 or 9 steps, half at 10 to 13 and
+# none of 7 from 20 up; the pairs that ended room-32-32-4 runs at 32 robots waited in doors for a
+# robot whose path, left out, gave a 7-step plan in the first area instead of 21 to 30 steps in a
+# larger one. With 7, three maze robots took turns leaving each other out (benchmarks/).
+blocker_above_steps: 9
 env: {}                            # joint-env options over the agent's env and joint_env
 model: {}                          # model arguments over the agent's model and joint_model
 # Model arguments over model for the attempts after one whose training learned no plan, over
