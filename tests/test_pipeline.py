@@ -134,13 +134,24 @@ def test_max_robots_below_two_is_refused():
         DCTEPipeline(astar_individual_paths, replan_prioritized, max_robots=1)
 
 
-def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off(monkeypatch):
+def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds_idle_partners(monkeypatch):
     """A stand-in for replan_jointly that gives each group back the segments it has: every
-    round's plan is the first's, and the rounds after the second train without alone_first."""
+    round's plan is the first's, and the rounds after the second train without alone_first and
+    hold the group's idle partners."""
     calls = []
 
-    def stage3(problem, plan, group, conflicts, context, round_name="stage3", replanned=None, alone_first=False):
-        calls.append(alone_first)
+    def stage3(
+        problem,
+        plan,
+        group,
+        conflicts,
+        context,
+        round_name="stage3",
+        replanned=None,
+        alone_first=False,
+        confirm_idle_partners=False,
+    ):
+        calls.append((alone_first, confirm_idle_partners))
         area = collision_area(problem, plan, group, conflicts, 1)
         segments = tuple(
             tuple(plan.position(robot, t) for t in range(area.t_start, end + 1))
@@ -156,14 +167,16 @@ def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off(monkeypat
     assert not result.success and "conflicts remain after max_rounds=4" in result.failure
     connections = [stage.details for stage in result.stages if stage.name == "path_connection"]
     assert [details.get("returned_to_round") for details in connections] == [None, 1, 1, 1]
-    assert calls == [True, True, False, False]
+    assert calls == [(True, False), (True, False), (False, True), (False, True)]
 
 
-def test_turning_alone_first_off_keeps_every_other_setting_and_stage_3():
-    turned = dcte_module._alone_first_off(functools.partial(replan_jointly, alone_first=True, margin=3))
-    assert turned.func is replan_jointly and turned.keywords == {"alone_first": False, "margin": 3}
-    for replan in (functools.partial(replan_jointly, margin=3), replan_prioritized, replan_jointly):
-        assert dcte_module._alone_first_off(replan) is replan
+def test_the_rounds_after_a_return_keep_every_other_setting_and_any_other_stage_3():
+    turned = dcte_module._after_a_return(functools.partial(replan_jointly, alone_first=True, margin=3))
+    assert turned.func is replan_jointly
+    assert turned.keywords == {"alone_first": False, "margin": 3, "confirm_idle_partners": True}
+    assert dcte_module._after_a_return(turned) is turned
+    assert dcte_module._after_a_return(replan_jointly).keywords == {"confirm_idle_partners": True}
+    assert dcte_module._after_a_return(replan_prioritized) is replan_prioritized
 
 
 def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):

@@ -9,7 +9,8 @@
    spliced in before the next batch replans
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``;
    a round whose plan is one of an earlier round's (``returned_to_round`` in its
-   ``path_connection`` report) turns stage 3's ``alone_first`` off for the rounds after it
+   ``path_connection`` report) turns stage 3's ``alone_first`` off and its
+   ``confirm_idle_partners`` on for the rounds after it (:func:`_after_a_return`)
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
    stand while the others keep their remaining paths.
@@ -158,7 +159,7 @@ class DCTEPipeline(Pipeline):
             earlier = rounds_of_plans.setdefault(tuple(as_path(path) for path in plan.paths), round_number)
             if earlier != round_number:
                 details["returned_to_round"] = earlier
-                stage3 = _alone_first_off(stage3)
+                stage3 = _after_a_return(stage3)
             stages.append(StageReport("path_connection", time.perf_counter() - started, details=details))
         if detect_conflicts(plan):
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
@@ -223,14 +224,26 @@ class DCTEPipeline(Pipeline):
         return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.group)}_{digest}"
 
 
-def _alone_first_off(replan: Callable[..., Replan]) -> Callable[..., Replan]:
-    """``replan`` without stage 3's ``alone_first``. A robot alone keeps its partner's path,
-    so two partners that cross its route at different times can each be given way to in turn,
-    round after round: on room-32-32-4 at 32 robots one robot alternated between two plans from
-    round 10 to the last (benchmarks/). A joint training moves the partner too."""
-    if getattr(replan, "func", None) is replan_jointly and replan.keywords.get("alone_first"):
-        return functools.partial(replan, alone_first=False)
-    return replan
+def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
+    """``replan`` for the rounds after one whose plan was an earlier round's: stage 3 without
+    ``alone_first`` and with ``confirm_idle_partners``; any other stage 3 as it is.
+
+    A robot alone keeps its partner's path, so two partners that cross its route at different
+    times can each be given way to in turn, round after round: on room-32-32-4 at 32 robots one
+    robot alternated between two plans from round 10 to the last. And a pair that leaves out a
+    partner no other group replans meets it again: on maze-32-32-2 and room-32-32-4 at 32
+    robots three robots took turns, one pair a round, each ignoring the third, until
+    ``max_rounds`` (benchmarks/). Held to that partner's path, where the plan is no longer for
+    it, the pair leaves the third no conflict to come back with."""
+    if getattr(replan, "func", replan) is not replan_jointly:
+        return replan
+    keywords = getattr(replan, "keywords", {})
+    changes = {
+        key: value
+        for key, value in (("alone_first", False), ("confirm_idle_partners", True))
+        if keywords.get(key, False) != value
+    }
+    return functools.partial(replan, **changes) if changes else replan
 
 
 @dataclass(frozen=True)
