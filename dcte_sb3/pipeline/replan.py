@@ -515,6 +515,7 @@ def replan_jointly(
             lowest_cost = int(probe.shortest_distances.sum())
             if search_areas:
                 lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
+                # a search too large to decide has no fewest_steps, and seeks no blocker
                 fewest = record.get("fewest_steps", 0)
                 if seek_blocker_first and area_index == 0 and (fewest is None or fewest > blocker_above_steps):
                     seek_blocker_first = False
