@@ -1,7 +1,8 @@
 """Stage 3 on fixed collision windows: which joint-env settings learn a joint plan, over seeds.
 
     python benchmarks/stage3_windows.py [--seeds 5] [--first-seed 0] [--budget 15000]
-                                        [--cases corridor open16 room32 room64 maze32 room32x32]
+                                        [--cases corridor open16 room32 room64 maze32 room32x32
+                                                 maze32resting]
                                         [--agent tuned]
                                         [--variants "window (tuned)" ...] [--match TEXT]
 
@@ -10,10 +11,12 @@ robots must pass each other by a siding while a third robot's confirmed path cro
 and every group of the first stage-3 round on a 16 x 16 open grid and on MovingAI room-32-32-4
 (``even-1``) with 16 robots, and the pairs of robots in step on one route of room-64-64-8
 (``even-2`` and ``even-5``, 16 robots), from A* stage-1 paths so that the windows do not depend on
-a learned stage. ``maze32`` and ``room32x32`` hold windows of later rounds, stored with the plan that posed them
-(``benchmarks/windows/``: hard ones of maze-32-32-2 runs with 32 robots and one solved at once,
-and a pair of a room-32-32-4 run with 32 robots that no attempt learned; ``--match`` picks
-windows by name), each on the margin of its first area with a joint plan. Each
+a learned stage. ``maze32``, ``room32x32`` and ``maze32resting`` hold windows of later rounds,
+stored with the plan that posed them (``benchmarks/windows/``: hard ones of maze-32-32-2 runs with
+32 robots and one solved at once, a pair of a room-32-32-4 run with 32 robots that no attempt
+learned, and maze pairs of which one robot rests on its goal where the area's cheapest plan
+keeps it; ``--match`` picks windows by name), each on the margin of its first area with a joint
+plan. Each
 window is first solved by an exhaustive search over joint states, with the reservations, which
 shows it has a joint plan and how short it can be. Then each variant of the agent preset
 (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the given
@@ -57,6 +60,8 @@ STORED_WINDOWS = {
             "maze32_even1_32robots_seed2.json",
         ),
         "room32x32": ("room32_even3_32robots.json", "room32_even3_32robots_seed1.json"),
+        # a robot of the group rests on its goal, and the area's cheapest plan keeps it there
+        "maze32resting": ("maze32_even1_32robots_resting.json",),
     }.items()
 }
 
@@ -116,6 +121,9 @@ VARIANTS = {
         "replan": {"max_attempts": 0, "alone_attempts": 1},
         "joint_env": {"return_to_start_reward": 0.0},
     },
+    # stage 3 gives the attempts that hold resting robots to their goals no return penalty
+    # (pipeline.replan.rested_return_reward: 0); this is the paper's -1 there as everywhere
+    "return penalty with resting robots": {"replan": {"rested_return_reward": None}},
 }
 
 

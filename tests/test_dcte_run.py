@@ -252,6 +252,7 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
         ),
         ("pipeline.replan.max_conflict_steps=-1", "max_conflict_steps must be at least 0 or null, got -1"),
         ("pipeline.replan.blocker_above_steps=-1", "blocker_above_steps must be at least 0 or null, got -1"),
+        ("pipeline.replan.rested_return_reward=1", "rested_return_reward must be at most 0 or null, got 1"),
         ("agent.model.policy=CnnPolicy", "agent.model (stage 1): NatureCNN must be used with a gym.spaces.Box"),
     ],
 )

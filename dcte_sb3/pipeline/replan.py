@@ -228,6 +228,7 @@ def check_joint_settings(
     max_conflict_steps: int | None = None,
     patience_above_lowest: int | None = None,
     rested_leave_reward: float = 0.0,
+    rested_return_reward: float | None = None,
     reroute_more_partners: int | None = 0,
     blocker_above_steps: int | None = None,
     retry_model: Any = None,
@@ -257,6 +258,9 @@ def check_joint_settings(
     if rested_leave_reward > 0:
         # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
         raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
+    if rested_return_reward is not None and rested_return_reward > 0:
+        # stepping aside and back again would pay, a loop the learner could run for ever
+        raise ValueError(f"rested_return_reward must be at most 0 or null, got {rested_return_reward}")
     if isinstance(reroute_more_partners, bool) or (reroute_more_partners is not None and reroute_more_partners < 0):
         # a count since a yes/no kept too few or too many ways (benchmarks/)
         raise ValueError(
@@ -291,6 +295,7 @@ def replan_jointly(
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
+    rested_return_reward: float | None = 0.0,
     confirm_idle_partners: bool = False,
     initial_exploration_per_step: float | None = 0.1,
     unconfirm_blocker: bool = True,
@@ -372,6 +377,14 @@ def replan_jointly(
         undecided). Judged by the whole plan, such a step costs every step of the rest; without
         the reward the learner, rewarded for finishing early and not per step, keeps moving the
         resting robot aside rather than taking another robot around it.
+    :param rested_return_reward: the reward for stepping back onto the window start
+        (``return_to_start_reward`` of the joint env; the paper's -1) in the attempts that have
+        ``rested_leave_reward``; ``None``: the agent's there too. Kept off its goal, the resting
+        robot leaves the others to give way, which mostly means stepping aside and back onto
+        where a robot stood when the window began. On 9 such areas (3 to 6 joint steps) of
+        MovingAI runs at 32 robots whose first attempt had given up, one attempt learned a plan in
+        4 of 27 trainings with the paper's -1 (3 at the area's lowest cost) and in 21 without it
+        (20); on 12 such areas that had been solved, 36 of 36 either way (benchmarks/).
     :param confirm_idle_partners: hold the group to the current paths of its conflict partners
         that no other group replans this round (``replanned``), as confirmed paths, on every
         area where the search finds a joint plan with them in as few joint steps as without
@@ -430,6 +443,7 @@ def replan_jointly(
         max_conflict_steps=max_conflict_steps,
         patience_above_lowest=patience_above_lowest,
         rested_leave_reward=rested_leave_reward,
+        rested_return_reward=rested_return_reward,
         reroute_more_partners=reroute_more_partners,
         blocker_above_steps=blocker_above_steps,
     )
@@ -603,6 +617,9 @@ def replan_jointly(
             ):
                 area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
                 record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
+                if rested_return_reward is not None:
+                    area_options["return_to_start_reward"] = rested_return_reward
+                    record["return_to_start_reward"] = rested_return_reward
             if retrying and retried_env:
                 area_options = area_options | retried_env
                 record["retry_env"] = retried_env

@@ -77,6 +77,12 @@ patience_above_lowest: 4
 # paths in maze-32-32-2 plans at 16 robots, and 92 with this (benchmarks/). -1 was too weak on a
 # unit window (0 of 3 seeds took the other robot around), -3 took 3 of 3.
 rested_leave_reward: -3.0
+# The reward for stepping back onto the window start (the paper's -1; null: the agent's) where
+# rested_leave_reward applies: held to their goals, resting robots leave the others to give way,
+# mostly by stepping aside and back onto where they stood when the window began. On 9 such areas
+# whose first attempt had given up, 4 of 27 trainings learned a plan with -1, 21 with 0; on 12
+# that had been solved, 36 of 36 either way (benchmarks/).
+rested_return_reward: 0.0
 # Hold a group to the paths of its conflict partners that no other group replans this round
 # wherever the area search finds a joint plan that is, in as few joint steps as without them
 # (false: every partner is left out of the reservations). Such a partner keeps its path, and a
