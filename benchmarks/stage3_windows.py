@@ -16,9 +16,8 @@ stored with the plan that posed them (``benchmarks/windows/``: hard ones of maze
 32 robots and one solved at once, a pair of a room-32-32-4 run with 32 robots that no attempt
 learned, and maze pairs of which one robot rests on its goal where the area's cheapest plan
 keeps it; ``--match`` picks windows by name), each on the margin of its first area with a joint
-plan. Each
-window is first solved by an exhaustive search over joint states, with the reservations, which
-shows it has a joint plan and how short it can be. Then each variant of the agent preset
+plan. Each window is first solved by an exhaustive search over joint states, with the
+reservations, which shows it has a joint plan and how short it can be. Then each variant of the agent preset
 (``--agent``, default tuned) trains ``replan_jointly`` once per seed (one attempt, the given
 budget for a pair in 5 x 5 cells, as stage 3 scales it with the area) and the table gives how many
 seeds found a joint plan, their median steps to it and the seconds of all the variant's trainings

@@ -379,7 +379,7 @@ def replan_jointly(
         resting robot aside rather than taking another robot around it.
     :param rested_return_reward: the reward for stepping back onto the window start
         (``return_to_start_reward`` of the joint env; the paper's -1) in the attempts that have
-        ``rested_leave_reward``; ``None``: the agent's there too. Kept off its goal, the resting
+        ``rested_leave_reward``; ``None``: the agent's there too. Held to its goal, the resting
         robot leaves the others to give way, which mostly means stepping aside and back onto
         where a robot stood when the window began. On 9 such areas (3 to 6 joint steps) of
         MovingAI runs at 32 robots whose first attempt had given up, one attempt learned a plan in
