@@ -85,9 +85,14 @@ def test_bad_scenario_file_is_one_line_and_exit_status_2(tmp_path):
 
 
 def _without_times(record):
-    """A result.json without anything measured in seconds or megabytes."""
+    """A result.json without anything measured in seconds or megabytes, nor which stage-3
+    attempts trained ahead (that depends on when a worker was spare, as wall times do)."""
     if isinstance(record, dict):
-        return {k: _without_times(v) for k, v in record.items() if "time" not in k and "memory" not in k}
+        return {
+            k: _without_times(v)
+            for k, v in record.items()
+            if "time" not in k and "memory" not in k and not k.startswith("trained_ahead")
+        }
     if isinstance(record, list):
         return [_without_times(v) for v in record]
     return record
@@ -253,6 +258,7 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
         ("pipeline.replan.max_conflict_steps=-1", "max_conflict_steps must be at least 0 or null, got -1"),
         ("pipeline.replan.blocker_above_steps=-1", "blocker_above_steps must be at least 0 or null, got -1"),
         ("pipeline.replan.rested_return_reward=1", "rested_return_reward must be at most 0 or null, got 1"),
+        ("workers.train_ahead=maybe", "train_ahead must be true or false, got 'maybe'"),
         ("agent.model.policy=CnnPolicy", "agent.model (stage 1): NatureCNN must be used with a gym.spaces.Box"),
     ],
 )

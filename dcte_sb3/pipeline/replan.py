@@ -22,6 +22,9 @@ plans are costed with its rest (:func:`rested_on_goal`), and where a plan withou
 as cheap as any, the learner is rewarded against it. The conflict partners that no other group
 replans in the same round keep their paths; with ``confirm_idle_partners`` a group is held to
 them wherever the search finds a joint plan that is, in as few joint steps as without them.
+While an attempt trains and one of the run's workers has no job, the next attempt trains
+ahead on it, presuming this one learns no plan (:mod:`dcte_sb3.pipeline.ahead`): the same
+replan as attempts in turn, sooner.
 ``replan_prioritized`` is the classical alternative (prioritized planning with space-time A*)
 with the same interface.
 """
@@ -29,6 +32,9 @@ with the same interface.
 from __future__ import annotations
 
 import functools
+import pathlib
+import re
+import shutil
 import time
 import zlib
 from collections.abc import Callable, Collection, Mapping, Sequence
@@ -45,15 +51,17 @@ from dcte_sb3.envs.search import (
     is_valid_joint_plan,
     lowest_sum_of_costs,
 )
+from dcte_sb3.pipeline.ahead import PresumedFailed, TrainAhead, can_fork, left_behind, settled_in_fork
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.individual import learn_one_path, robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.splice import revisit_cuts, splice_paths
+from dcte_sb3.pipeline.workers import spare_workers_tracked
 from dcte_sb3.rl.agent import joint_agent, model_changes, model_factory
 from dcte_sb3.rl.callbacks import GreedyRollout
-from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.rl.training import TrainingResult, train_on_grid
 from dcte_sb3.world.grid import UNREACHABLE, Cell, distance_map
 
 STAGE = "joint_replanning"
@@ -270,6 +278,7 @@ def check_joint_settings(
         raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
 
 
+@settled_in_fork
 def replan_jointly(
     problem: PlanningProblem,
     plan: Plan,
@@ -639,24 +648,37 @@ def replan_jointly(
         patience = early.patience
         if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
             patience = max(int(patience), int(patience_above_lowest))
-        result = train_on_grid(
-            make_env,
-            make_model,
-            total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), train_area),
-            n_envs=int(attempt_agent.n_envs),
-            # its own seed per round, cluster and attempt: a retry is a new draw
-            seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
-            check_freq=int(early.check_freq),
-            patience=patience,
-            tensorboard_log=context.tensorboard_dir,
-            tb_log_name=name,
-            progress_bar=context.progress_bar,
-            model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
-            deadline=context.deadline,
-            lowest_cost=lowest_cost,
-            give_up_after=None if give_up_steps is None else int(give_up_steps) * _pairs(train_area),
-            refine=functools.partial(_judged, probe, rested, drop_needless_waits),
-        )
+        # a spare worker may go on ahead, presuming that this attempt learns no plan
+        ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
+        try:
+            result = train_on_grid(
+                make_env,
+                make_model,
+                total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), train_area),
+                n_envs=int(attempt_agent.n_envs),
+                # its own seed per round, cluster and attempt: a retry is a new draw
+                seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
+                check_freq=int(early.check_freq),
+                patience=patience,
+                tensorboard_log=context.tensorboard_dir,
+                tb_log_name=name,
+                progress_bar=context.progress_bar,
+                model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+                deadline=context.deadline,
+                lowest_cost=lowest_cost,
+                give_up_after=None if give_up_steps is None else int(give_up_steps) * _pairs(train_area),
+                refine=functools.partial(_judged, probe, rested, drop_needless_waits),
+                callback=ahead,
+            )
+        except PresumedFailed as stopped:
+            # this process is the fork: on as if the attempt had learned no plan
+            left_behind(stopped)
+            details.setdefault("trained_ahead", []).append(attempt + 1)
+            result = _PRESUMED_FAILURE
+        except BaseException:
+            if ahead is not None and ahead.fork is not None:
+                ahead.fork.cancel()
+            raise
         env_steps += result.env_steps
         trainings += not first_alone
         alone_trainings += splitting
@@ -668,7 +690,14 @@ def replan_jointly(
                 if result.gave_up
                 else "no collision-free joint plan learned"
             )
+            if ahead is not None and ahead.fork is not None:
+                # what follows this attempt is the fork's to tell: it went on ahead
+                return _with_attempt(ahead.fork.outcome(), attempt, record, result.env_steps)
             continue
+        if ahead is not None and ahead.fork is not None:
+            ran_s = ahead.fork.cancel()
+            details["trained_ahead_cancelled_s"] = round(details.get("trained_ahead_cancelled_s", 0.0) + ran_s, 3)
+            _discard_later_attempts(context, round_name, cluster, attempt)
         record["result"] = f"solved in {result.best.steps} local steps"
         record["cost"] = result.best.cost
         record["first_success_step"] = result.first_success_step
@@ -678,6 +707,37 @@ def replan_jointly(
         report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
         return Replan(train_area, segments, report)
     return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+
+
+# What a fork takes the attempt it went on ahead of to have come to (see dcte_sb3.pipeline.ahead)
+_PRESUMED_FAILURE = TrainingResult(model=None, best=None, env_steps=0, first_success_step=None, wall_time_s=0.0)
+
+
+def _with_attempt(replan: Replan, attempt: int, record: dict[str, Any], env_steps: int) -> Replan:
+    """A fork's replan with the attempt it presumed failed as it was trained (``record``)."""
+    details = dict(replan.report.details)
+    attempts = list(details["attempts"])
+    attempts[attempt] = record
+    report = replace(
+        replan.report, env_steps=replan.report.env_steps + env_steps, details=details | {"attempts": attempts}
+    )
+    return replace(replan, report=report)
+
+
+def _discard_later_attempts(context: RunContext, round_name: str, cluster: Sequence[int], attempt: int) -> None:
+    """Remove the models and TensorBoard runs of the group's attempts after ``attempt`` (0-based),
+    which a cancelled fork trained ahead: attempts in turn would not have trained them."""
+    named = re.compile(rf"{re.escape(round_name)}_robots([\d-]+)_attempt(\d+)(_\d+|\.zip)")
+    members = {robot + 1 for robot in cluster}
+    for folder in (context.tensorboard_dir, context.models_dir):
+        if folder is None or not pathlib.Path(folder).is_dir():
+            continue
+        for entry in pathlib.Path(folder).iterdir():
+            match = named.fullmatch(entry.name)
+            if match is None or int(match[2]) <= attempt + 1:
+                continue
+            if {int(robot) for robot in match[1].split("-")} <= members:
+                shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
 
 
 def window_extra(plan: Plan, area: CollisionArea, window_cost: int) -> int:

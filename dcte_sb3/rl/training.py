@@ -47,6 +47,7 @@ def train_on_grid(
     give_up_after: int | None = None,
     refine: Callable[[GreedyRollout], GreedyRollout] | None = None,
     make_eval_env: Callable[[], GridWorldEnv] | None = None,
+    callback: BaseCallback | None = None,
 ) -> TrainingResult:
     """Train ``make_model(env=..., seed=...)`` on ``n_envs`` copies of ``make_env()``.
 
@@ -58,14 +59,14 @@ def train_on_grid(
     ``lowest_cost`` (a lower bound on any solution's sum of costs) ends training early once a
     greedy plan reaches it (see :class:`GreedyPathCallback`); ``give_up_after`` ends it once that
     many steps have passed without any solved rollout; ``refine`` maps each solved rollout to the
-    one that is judged and kept.
+    one that is judged and kept. ``callback`` is called as well, after this function's own.
     """
     start = time.perf_counter()
     if deadline is not None:
         deadline.check(tb_log_name)
     vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed, vec_env_cls=GridDummyVecEnv)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
-    callback = GreedyPathCallback(
+    greedy = GreedyPathCallback(
         (make_eval_env or make_env)(),
         check_freq=check_freq,
         patience=patience,
@@ -73,7 +74,9 @@ def train_on_grid(
         give_up_after=give_up_after,
         refine=refine,
     )
-    callbacks: list[BaseCallback] = [callback] if deadline is None else [callback, StopAtDeadline(deadline)]
+    callbacks: list[BaseCallback] = [greedy] if deadline is None else [greedy, StopAtDeadline(deadline)]
+    if callback is not None:
+        callbacks.append(callback)
     model.learn(total_timesteps, callback=CallbackList(callbacks), tb_log_name=tb_log_name, progress_bar=progress_bar)
     vec_env.close()
     if deadline is not None and deadline.passed():
@@ -82,9 +85,9 @@ def train_on_grid(
         model.save(model_path)
     return TrainingResult(
         model=model,
-        best=callback.best,
+        best=greedy.best,
         env_steps=int(model.num_timesteps),
-        first_success_step=callback.first_success_step,
+        first_success_step=greedy.first_success_step,
         wall_time_s=time.perf_counter() - start,
-        gave_up=callback.gave_up,
+        gave_up=greedy.gave_up,
     )

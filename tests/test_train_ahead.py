@@ -1,0 +1,140 @@
+"""Stage 3's next attempt trained ahead on a spare worker: the same replan as attempts in turn."""
+
+import os
+import sys
+import time
+
+import pytest
+from test_stage3_windows import agent, corridor
+
+from dcte_sb3.deadline import TimeLimitReached
+from dcte_sb3.pipeline import workers
+from dcte_sb3.pipeline.ahead import PresumedFailed, fork_ahead, settled_in_fork
+from dcte_sb3.pipeline.conflicts import detect_conflicts
+from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.pipeline.replan import _discard_later_attempts, replan_jointly
+from dcte_sb3.pipeline.workers import run_jobs, spare_workers_tracked, take_spare_worker
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks are Linux only")
+
+
+@settled_in_fork
+def _ahead(outcome):
+    """Fork; the fork ends with ``outcome`` (returned, or raised if an exception); the caller
+    takes the fork's outcome as its own."""
+    try:
+        fork = fork_ahead()
+    except PresumedFailed:
+        if isinstance(outcome, BaseException):
+            raise outcome from None
+        return outcome
+    return fork.outcome()
+
+
+def test_the_trainer_takes_what_its_fork_returns_or_raises():
+    assert _ahead({"plan": (1, 2)}) == {"plan": (1, 2)}
+    with pytest.raises(TimeLimitReached, match="time_limit_s=5 reached in stage3_round2"):
+        _ahead(TimeLimitReached(5, "stage3_round2"))
+
+
+def test_a_cancelled_fork_is_ended():
+    try:
+        fork = fork_ahead()
+    except PresumedFailed:
+        time.sleep(60)
+        os._exit(0)
+    assert fork.cancel() < 10
+    with pytest.raises(ProcessLookupError):
+        os.kill(fork.pid, 0)
+
+
+def test_the_workers_a_batch_leaves_idle_are_spare():
+    def takes(_):
+        taken = [take_spare_worker() for _ in range(3)]
+        for _ in range(sum(taken)):
+            workers.give_back_worker()
+        return taken, spare_workers_tracked()
+
+    results = []
+    run_jobs(takes, ["one job"], 3, lambda job, result: results.append(result), train_ahead=True)
+    assert results == [([True, True, False], True)]
+    results.clear()
+    run_jobs(takes, ["one job"], 3, lambda job, result: results.append(result), train_ahead=False)
+    assert results == [([False, False, False], False)]
+    assert not spare_workers_tracked()  # only while jobs run
+
+
+def _quick_or_waiting(job):
+    if job == "quick":
+        return True
+    # every worker has a job at first: one is spare once the quick job is done
+    for _ in range(500):
+        if take_spare_worker():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_a_worker_whose_job_is_done_is_spare_to_the_others():
+    results = {}
+    run_jobs(_quick_or_waiting, ["quick", "waiting"], 2, results.__setitem__, train_ahead=True)
+    assert results == {"quick": True, "waiting": True}
+
+
+def _strip_timings(details):
+    return [{k: v for k, v in a.items() if k not in ("wall_time_s", "search_time_s")} for a in details["attempts"]]
+
+
+def _replan_both_ways(**stage):
+    """The corridor pair replanned in this process, and then with a spare worker to go ahead."""
+    problem, plan = corridor()
+    conflicts = detect_conflicts(plan)
+
+    def replan(_):
+        return replan_jointly(problem, plan, (0, 1), conflicts, RunContext(agent=agent(), seed=0), **stage)
+
+    in_turn = replan(None)
+    results = []
+    run_jobs(replan, ["group"], 2, lambda job, result: results.append(result), train_ahead=True)
+    return in_turn, results[0]
+
+
+@pytest.mark.slow
+def test_an_attempt_trained_ahead_gives_the_replan_of_attempts_in_turn():
+    # the first attempt learns nothing (learning rate 0) and gives up; the retry learns
+    in_turn, ahead = _replan_both_ways(
+        model={"learning_rate": 0.0}, retry_model={"learning_rate": 0.001}, give_up_steps=2000, alone_attempts=0
+    )
+    attempts = in_turn.report.details["attempts"]
+    assert attempts[0]["result"].startswith("gave up") and attempts[1]["result"].startswith("solved")
+    assert ahead.report.details["trained_ahead"] == [1]
+    assert ahead.segments == in_turn.segments
+    assert _strip_timings(ahead.report.details) == _strip_timings(in_turn.report.details)
+    assert ahead.report.env_steps == in_turn.report.env_steps
+
+
+@pytest.mark.slow
+def test_a_fork_whose_attempt_learns_a_plan_is_cancelled():
+    in_turn, ahead = _replan_both_ways()
+    assert len(in_turn.report.details["attempts"]) == 1
+    assert ahead.report.details["trained_ahead_cancelled_s"] > 0
+    assert ahead.segments == in_turn.segments
+    assert _strip_timings(ahead.report.details) == _strip_timings(in_turn.report.details)
+
+
+def test_a_cancelled_fork_leaves_no_files_of_the_attempts_it_trained(tmp_path):
+    names = [
+        "stage3_round2_robots1-2_attempt1_1",  # the attempt that learned a plan
+        "stage3_round2_robots1-2_attempt2_1",  # trained ahead
+        "stage3_round2_robots2_attempt4_1",  # a robot of the group alone, trained ahead
+        "stage3_round2_robots3-4_attempt2_1",  # another group's
+        "stage3_round12_robots1-2_attempt2_1",  # another round's
+    ]
+    for name in names:
+        (tmp_path / "tensorboard" / name).mkdir(parents=True)
+    (tmp_path / "models").mkdir()
+    for name in ("stage3_round2_robots1-2_attempt1.zip", "stage3_round2_robots1-2_attempt3.zip"):
+        (tmp_path / "models" / name).touch()
+    _discard_later_attempts(RunContext(agent=None, run_dir=tmp_path), "stage3_round2", (0, 1), attempt=0)
+    assert sorted(p.name for p in (tmp_path / "tensorboard").iterdir()) == sorted([names[0], names[3], names[4]])
+    assert [p.name for p in (tmp_path / "models").iterdir()] == ["stage3_round2_robots1-2_attempt1.zip"]
