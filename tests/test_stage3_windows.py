@@ -1009,8 +1009,10 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
-    envs = []
+    envs, searches = [], []
     monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    seek = replan_module._blocking_robot
+    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: searches.append(args) or seek(*args))
     context = RunContext(agent=agent(), seed=0)
     settings = {
         "first area": {},  # the default: the first area has no plan, which is above any steps
@@ -1023,6 +1025,8 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     details = replan.report.details
     attempts = details["attempts"]
     assert replan.segments is None
+    # the first area is searched for its blocker once, if at all: the fallback keeps the answer
+    assert len(searches) == (0 if when == "never" else 1)
     if when == "first area":
         assert attempts[0]["fewest_steps"] is None
         assert attempts[0]["result"] == "not trained: robot 3 left out of the confirmed paths"

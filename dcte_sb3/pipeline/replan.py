@@ -480,6 +480,9 @@ def replan_jointly(
     splitting = False
     blocker_sought = not (unconfirm_blocker and search_areas)
     seek_blocker_first = not blocker_sought and blocker_above_steps is not None
+    # the first area's blocking robot, once searched for: the same answer for the fallback below
+    first_area_blocker: tuple[int, int] | None = None
+    first_area_searched = False
     while True:
         spent = False
         if not splitting and (trainings >= max_attempts or area_index >= max_areas):
@@ -495,10 +498,13 @@ def replan_jointly(
             blocker = None
             if not blocker_sought and trainings == alone_trainings == 0:
                 blocker_sought = True
-                first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
-                blocker = _blocking_robot(
-                    problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
-                )
+                if first_area_searched:
+                    blocker = first_area_blocker
+                else:
+                    first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
+                    blocker = _blocking_robot(
+                        problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                    )
             if blocker is None:
                 break
             partners = _unconfirm(details, partners, blocker[0])
@@ -545,6 +551,7 @@ def replan_jointly(
                     blocker = _blocking_robot(
                         problem, plan, area, options, confirmed_paths_as, safety_margin, partners, context.deadline
                     )
+                    first_area_blocker, first_area_searched = blocker, True
                     if blocker is not None and blocker[1] <= blocker_above_steps:
                         blocker_sought = True
                         partners = _unconfirm(details, partners, blocker[0])
