@@ -37,6 +37,14 @@ def test_the_trainer_takes_what_its_fork_returns_or_raises():
         _ahead(TimeLimitReached(5, "stage3_round2"))
 
 
+def test_a_fork_that_dies_without_an_outcome_leaves_the_trainer_to_go_on():
+    try:
+        fork = fork_ahead()
+    except PresumedFailed:
+        os._exit(3)
+    assert fork.outcome() is None
+
+
 def test_a_cancelled_fork_is_ended():
     try:
         fork = fork_ahead()

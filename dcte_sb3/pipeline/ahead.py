@@ -47,15 +47,17 @@ class Fork:
         self.started = time.perf_counter()
 
     def outcome(self) -> Any:
-        """Wait for the fork to end and return what it returned (or raise what it raised). The
-        trainer's own worker is spare while it waits; the fork's becomes the trainer's."""
+        """Wait for the fork to end and return what it returned (or raise what it raised), or
+        ``None`` if it died without either: the trainer then goes on itself, which gives the
+        same outcome. The trainer's own worker is spare while it waits; the fork's becomes the
+        trainer's."""
         give_back_worker()
         with os.fdopen(self.reader, "rb") as pipe:
             payload = pipe.read()
         os.waitpid(self.pid, 0)
         _live.discard(self)
         if not payload:
-            raise RuntimeError(f"the fork training stage 3's next attempt ahead (pid {self.pid}) died")
+            return None
         value, error = pickle.loads(payload)
         if error is not None:
             raise error
@@ -87,11 +89,20 @@ def in_fork() -> bool:
     return _outcome_pipe is not None
 
 
-def fork_ahead() -> Fork:
-    """Fork: return the fork to the caller, and raise :class:`PresumedFailed` in the fork."""
-    reader, writer = os.pipe()
+def fork_ahead() -> Fork | None:
+    """Fork: return the fork to the caller (``None`` if the system refuses one), and raise
+    :class:`PresumedFailed` in the fork."""
     parent = os.getpid()
-    pid = os.fork()
+    try:
+        reader, writer = os.pipe()
+    except OSError:
+        return None
+    try:
+        pid = os.fork()
+    except OSError:
+        os.close(reader)
+        os.close(writer)
+        return None
     if pid:
         os.close(writer)
         fork = Fork(pid, reader)
@@ -146,9 +157,11 @@ def _send_and_exit(value: Any, error: BaseException | None) -> None:
         payload = pickle.dumps((value, error))
     except Exception as unpicklable:
         payload = pickle.dumps((None, RuntimeError(f"{error!r} (not picklable: {unpicklable})")))
-    with os.fdopen(_outcome_pipe, "wb") as pipe:
-        pipe.write(payload)
-    os._exit(0)
+    try:
+        with os.fdopen(_outcome_pipe, "wb") as pipe:
+            pipe.write(payload)
+    finally:
+        os._exit(0)
 
 
 def left_behind(error: PresumedFailed) -> None:
@@ -165,8 +178,13 @@ class TrainAhead(BaseCallback):
         super().__init__(verbose)
         self.poll_every = poll_every
         self.fork: Fork | None = None
+        self._refused = False
 
     def _on_step(self) -> bool:
-        if self.fork is None and self.n_calls % self.poll_every == 0 and take_spare_worker():
+        if self.fork is None and not self._refused and self.n_calls % self.poll_every == 0 and take_spare_worker():
             self.fork = fork_ahead()
+            if self.fork is None:
+                # no fork to be had (process or file limits): the attempts go in turn
+                self._refused = True
+                give_back_worker()
         return True

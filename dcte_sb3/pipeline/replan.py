@@ -699,7 +699,9 @@ def replan_jointly(
             )
             if ahead is not None and ahead.fork is not None:
                 # what follows this attempt is the fork's to tell: it went on ahead
-                return _with_attempt(ahead.fork.outcome(), attempt, record, result.env_steps)
+                outcome = ahead.fork.outcome()
+                if outcome is not None:
+                    return _with_attempt(outcome, attempt, record, result.env_steps)
             continue
         if ahead is not None and ahead.fork is not None:
             ran_s = ahead.fork.cancel()
