@@ -686,6 +686,8 @@ def replan_jointly(
             if ahead is not None and ahead.fork is not None:
                 ahead.fork.cancel()
             raise
+        # the fork gone on ahead of this attempt, in the process that trained it
+        fork = None if ahead is None else ahead.fork
         env_steps += result.env_steps
         trainings += not first_alone
         alone_trainings += splitting
@@ -697,14 +699,14 @@ def replan_jointly(
                 if result.gave_up
                 else "no collision-free joint plan learned"
             )
-            if ahead is not None and ahead.fork is not None:
+            if fork is not None:
                 # what follows this attempt is the fork's to tell: it went on ahead
-                outcome = ahead.fork.outcome()
+                outcome = fork.outcome()
                 if outcome is not None:
                     return _with_attempt(outcome, attempt, record, result.env_steps)
             continue
-        if ahead is not None and ahead.fork is not None:
-            ran_s = ahead.fork.cancel()
+        if fork is not None:
+            ran_s = fork.cancel()
             details["trained_ahead_cancelled_s"] = round(details.get("trained_ahead_cancelled_s", 0.0) + ran_s, 3)
             _discard_later_attempts(context, round_name, cluster, attempt)
         record["result"] = f"solved in {result.best.steps} local steps"
