@@ -6,6 +6,7 @@ Each step is a handful of numpy operations over the robots: no per-cell Python l
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -37,6 +38,20 @@ ROBOT_COLOURS = np.array(
     ],
     dtype=np.uint8,
 )
+
+
+@dataclass(frozen=True, eq=False)
+class GridStep:
+    """What one step did to a batch of episodes (:meth:`GridWorldEnv.advance`): per episode and
+    robot the new cells ``(episodes, robots, 2)``, the paper's rewards (no shaping), collisions
+    and who is on its goal; per episode whether it terminated or was truncated."""
+
+    positions: np.ndarray
+    rewards: np.ndarray
+    collided: np.ndarray
+    at_goal: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
 
 
 class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
@@ -211,6 +226,10 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         """Move index (row of ``MOVES``) of every robot for ``action``."""
         raise NotImplementedError
 
+    def robot_moves_batch(self, actions: np.ndarray) -> np.ndarray:
+        """:meth:`robot_moves` of each of ``actions`` (already checked), shape ``(actions, robots)``."""
+        return np.stack([self.robot_moves(int(action)) for action in actions])
+
     # --- Gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
@@ -237,25 +256,54 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         Returns the paper's reward of each robot (no shaping), which robots collided, and whether
         the episode terminated or was truncated. :meth:`step` and the PettingZoo env share it.
         """
-        old = self._positions
-        self._previous_positions = old
+        step = self.advance(
+            self._positions[None],
+            np.asarray(moves)[None],
+            self._at_goal[None],
+            np.array([self._t]),
+            np.array([self._elapsed]),
+            self._flat_starts[None],
+        )
+        self._previous_positions = self._positions
+        self._positions = step.positions[0]
+        self._at_goal = step.at_goal[0]
+        self._t += 1
+        self._elapsed += 1
+        return step.rewards[0], step.collided[0], bool(step.terminated[0]), bool(step.truncated[0])
+
+    def advance(
+        self,
+        old: np.ndarray,
+        moves: np.ndarray,
+        at_goal: np.ndarray,
+        t: np.ndarray,
+        elapsed: np.ndarray,
+        flat_starts: np.ndarray,
+    ) -> GridStep:
+        """One step of a batch of episodes of this env (:meth:`move_robots` is a batch of one).
+
+        Episode b has the robots at ``old[b]`` (``(robots, 2)``), ``at_goal[b]`` on their goals,
+        the clock at ``t[b]`` after ``elapsed[b]`` steps and its starts at ``flat_starts[b]``
+        (flat cell indices; a reset may draw them). Nothing of this env changes: a batched
+        vector env (:class:`~dcte_sb3.envs.GridBatchVecEnv`) steps all its copies in one call.
+        """
         step = MOVES[moves]
         if self.park_at_goal:
-            step = step * ~self._at_goal[:, None]
+            step = step * ~at_goal[..., None]
         new = old + step
         cols = self.grid.shape[1]
-        old_cells = old[:, 0] * cols + old[:, 1]
+        old_cells = old[..., 0] * cols + old[..., 1]
         # the padded grid's flat index of (row, col) is that of (row + 1, col + 1)
-        collided = self._flat_walls[(new[:, 0] + 1) * self._padded_width + new[:, 1] + 1]
+        collided = self._flat_walls[(new[..., 0] + 1) * self._padded_width + new[..., 1] + 1]
         if collided.any():
             new[collided] = old[collided]
-        new_cells = new[:, 0] * cols + new[:, 1]
+        new_cells = new[..., 0] * cols + new[..., 1]
         # Undoing one robot's move can block another that moved into its old cell, so repeat
         # until no moving robot clashes; every pass undoes at least one move.
         while True:
             clash = self._robot_clashes(old_cells, new_cells)
             if self.reservations is not None:
-                clash |= self.reservations.conflicts(self._t, old_cells, new_cells)
+                clash |= self.reservations.conflicts(t[:, None], old_cells, new_cells)
             collided |= clash
             undo = clash & (new_cells != old_cells)
             if not undo.any():
@@ -264,31 +312,29 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             new_cells[undo] = old_cells[undo]
 
         # a final goal counts from the step after its last reservation (goal_from) on
-        on_goal = (new_cells == self._flat_goals) & (self._t + 1 >= self.goal_from)
-        arrived = ~self._at_goal & on_goal
+        on_goal = (new_cells == self._flat_goals) & (t[:, None] + 1 >= self.goal_from)
+        arrived = ~at_goal & on_goal
         # Without parking a robot may leave its goal again; it then gives its goal reward back,
         # so the goal reward of an episode is still paid once per robot and cannot be farmed.
-        left = self._at_goal & ~on_goal
-        returned = (new_cells == self._flat_starts) & (old_cells != self._flat_starts)
-        rewards = np.full(self.n_robots, self.move_reward)
+        left = at_goal & ~on_goal
+        returned = (new_cells == flat_starts) & (old_cells != flat_starts)
+        rewards = np.full(new_cells.shape, self.move_reward)
         rewards[returned] = self.return_to_start_reward
         rewards[arrived] = self.goal_reward
         rewards[left] = -self.goal_reward
         if self.leave_goal_rewards is not None:
-            rewards[left] += self.leave_goal_rewards[left]
+            rewards[left] += np.broadcast_to(self.leave_goal_rewards, left.shape)[left]
         rewards[collided] = self.collision_reward
 
-        at_goal = self._at_goal | arrived if self.park_at_goal else on_goal
-        terminated = bool(at_goal.all() or (self.terminate_on_collision and collided.any()))
-        if self.terminate_on_hit and self.reservations is not None and not terminated:
+        now_at_goal = at_goal | arrived if self.park_at_goal else on_goal
+        terminated = now_at_goal.all(axis=1)
+        if self.terminate_on_collision:
+            terminated |= collided.any(axis=1)
+        if self.terminate_on_hit and self.reservations is not None:
             # A reserved robot moving onto a robot's cell: undoing the robot's move cannot help.
-            terminated = bool((self.reservations.holders(self._t + 1, new_cells) != FREE).any())
-        self._positions = new
-        self._at_goal = at_goal
-        self._t += 1
-        self._elapsed += 1
-        truncated = not terminated and self._elapsed >= self.max_episode_steps
-        return rewards, collided, terminated, truncated
+            terminated |= (self.reservations.holders(t[:, None] + 1, new_cells) != FREE).any(axis=1)
+        truncated = ~terminated & (elapsed + 1 >= self.max_episode_steps)
+        return GridStep(new, rewards, collided, now_at_goal, terminated, truncated)
 
     def _shaping_reward(self) -> float:
         """The potential-based shaping term of the last step, if shaping is on (else 0)."""
@@ -355,16 +401,22 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self._flat_goals = self.goals[:, 0] * cols + self.goals[:, 1]
 
     def _robot_clashes(self, old_cells: np.ndarray, new_cells: np.ndarray) -> np.ndarray:
-        """Which robots share a cell or swap cells with another, from flat cell indices."""
+        """Which robots share a cell or swap cells with another, from flat cell indices
+        ``(episodes, robots)``."""
         if self.n_robots == 1:
-            return np.zeros(1, dtype=bool)
-        same_cell = new_cells[:, None] == new_cells[None, :]
-        swapped = (new_cells[:, None] == old_cells[None, :]) & (old_cells[:, None] == new_cells[None, :])
-        return ((same_cell | swapped) & self._off_diagonal).any(axis=1)
+            return np.zeros(new_cells.shape, dtype=bool)
+        same_cell = new_cells[:, :, None] == new_cells[:, None, :]
+        swapped = (new_cells[:, :, None] == old_cells[:, None, :]) & (old_cells[:, :, None] == new_cells[:, None, :])
+        return ((same_cell | swapped) & self._off_diagonal).any(axis=2)
 
     def _potential(self, positions: np.ndarray) -> float:
-        distances = self._distances[self._robot_index, positions[:, 0], positions[:, 1]]
-        return float(-distances.sum())
+        return float(self.potentials(positions[None])[0])
+
+    def potentials(self, positions: np.ndarray) -> np.ndarray:
+        """The shaping potential (minus the robots' summed distances to their goals) of each
+        episode of a batch of positions ``(episodes, robots, 2)``, as floats."""
+        distances = self._distances[self._robot_index, positions[..., 0], positions[..., 1]]
+        return -distances.sum(axis=-1).astype(np.float64)
 
     def _observation(self) -> np.ndarray:
         return self.encoder.encode(self._positions, self._t)

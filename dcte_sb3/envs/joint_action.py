@@ -48,3 +48,6 @@ class JointActionGridEnv(GridWorldEnv):
     def robot_moves(self, action: int) -> np.ndarray:
         # decode_joint_actions without its range checks: step has checked the action
         return (action // self._places) % N_ROBOT_ACTIONS
+
+    def robot_moves_batch(self, actions: np.ndarray) -> np.ndarray:
+        return (np.asarray(actions, dtype=np.int64)[:, None] // self._places) % N_ROBOT_ACTIONS

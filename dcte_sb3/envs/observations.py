@@ -73,6 +73,15 @@ class ObservationEncoder(ABC):
             features = np.concatenate([features, [self._clock(t)]])
         return features
 
+    def encode_batch(self, positions: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """:meth:`encode` of each episode of a batch: positions ``(episodes, robots, 2)`` and
+        steps ``(episodes,)``, one observation per row."""
+        return np.stack([self.encode(cells, int(step)) for cells, step in zip(positions, t, strict=True)])
+
+    def _clocks(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`_clock` of each step of ``t``."""
+        return np.minimum((t - self.layout.start_time) / self.layout.max_episode_steps, 1.0).astype(np.float32)
+
     def robot_observation_space(self) -> spaces.Space:
         """The space of one robot's part of the observation (:meth:`encode_per_robot`)."""
         low, high = self.bounds()
@@ -157,6 +166,10 @@ class CellIndexEncoder(ObservationEncoder):
     def encode_per_robot(self, positions: np.ndarray, t: int) -> np.ndarray:
         return (positions[:, 0] * self.layout.blocked.shape[1] + positions[:, 1]).astype(np.int64)
 
+    def encode_batch(self, positions: np.ndarray, t: np.ndarray) -> np.ndarray:
+        index = (positions[..., 0] * self.layout.blocked.shape[1] + positions[..., 1]).astype(np.int64)
+        return index[:, 0] if self.layout.n_robots == 1 else index
+
 
 class LocalWindowEncoder(ObservationEncoder):
     """What a robot's sensors would see around it, plus where its goal lies.
@@ -192,20 +205,31 @@ class LocalWindowEncoder(ObservationEncoder):
         return -1.0, 1.0
 
     def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return self._batch_features(positions[None], np.array([t]))[0]
+
+    def encode_batch(self, positions: np.ndarray, t: np.ndarray) -> np.ndarray:
+        features = self._batch_features(positions, t).reshape(len(positions), -1)
+        if self.time_feature:
+            features = np.concatenate([features, self._clocks(t)[:, None]], axis=1)
+        return features
+
+    def _batch_features(self, positions: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """:meth:`robot_features` of each episode: ``(episodes, robots, features)``."""
         cells = self._offsets.size
         # window cell k of robot i; robot i's own cell (padded) is its window's centre
-        window = (positions[:, 0] * self._width + positions[:, 1])[:, None] + self._offsets[None, :]
-        robots = window[:, self._centre]
-        others = (window[:, :, None] == robots[None, None, :]).any(axis=2)
-        others[:, self._centre] = False
-        features = np.empty((len(positions), self.features_per_robot()), dtype=np.float32)
-        features[:, :cells] = self._flat_walls[window]
-        features[:, cells : 2 * cells] = others
+        window = (positions[..., 0] * self._width + positions[..., 1])[..., None] + self._offsets
+        robots = window[..., self._centre]
+        others = (window[..., :, None] == robots[:, None, None, :]).any(axis=3)
+        others[..., self._centre] = False
+        features = np.empty((*positions.shape[:2], self.features_per_robot()), dtype=np.float32)
+        features[..., :cells] = self._flat_walls[window]
+        features[..., cells : 2 * cells] = others
         if self._flat_reserved is not None:
-            features[:, 2 * cells : 3 * cells] = self._flat_reserved[min(t + 1, len(self._flat_reserved) - 1)][window]
+            layer = np.minimum(t + 1, len(self._flat_reserved) - 1)
+            features[..., 2 * cells : 3 * cells] = self._flat_reserved[layer[:, None, None], window]
         else:
-            features[:, 2 * cells : 3 * cells] = 0.0
-        features[:, -2:] = self._relative.robot_features(positions, t)
+            features[..., 2 * cells : 3 * cells] = 0.0
+        features[..., -2:] = self._relative.robot_features(positions, t)
         return features
 
 

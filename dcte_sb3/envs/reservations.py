@@ -88,11 +88,12 @@ class SpaceTimeReservations:
             holder[t, row, col] = index
         return cls(holder)
 
-    def holders(self, t: int, cells: np.ndarray) -> np.ndarray:
-        """Holder id at step ``t`` of each cell, given by its flat index ``row * cols + col``."""
-        return self.holder[min(t, self.horizon - 1)].ravel()[cells]
+    def holders(self, t: int | np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """Holder id at step ``t`` of each cell, given by its flat index ``row * cols + col``
+        (``t`` may be an array of steps that broadcasts against ``cells``)."""
+        return self.holder.reshape(self.horizon, -1)[np.minimum(t, self.horizon - 1), cells]
 
-    def conflicts(self, t: int, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    def conflicts(self, t: int | np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
         """Which robots moving ``old[i] -> new[i]`` (flat cell indices, as :meth:`holders`)
         during step ``t -> t+1`` hit a reservation.
 

@@ -116,3 +116,6 @@ class SingleRobotGridEnv(GridWorldEnv):
 
     def robot_moves(self, action: int) -> np.ndarray:
         return np.array([action], dtype=np.int64)
+
+    def robot_moves_batch(self, actions: np.ndarray) -> np.ndarray:
+        return np.asarray(actions, dtype=np.int64).reshape(-1, 1)
