@@ -18,7 +18,7 @@ from dcte_sb3.envs.observations import ENCODERS, GridLayout, ObservationEncoder
 from dcte_sb3.envs.parallel import GridParallelEnv, parallel_env
 from dcte_sb3.envs.reservations import SpaceTimeReservations, path_footprint
 from dcte_sb3.envs.single_robot import SingleRobotGridEnv
-from dcte_sb3.envs.vec_env import GridDummyVecEnv
+from dcte_sb3.envs.vec_env import GridBatchVecEnv, GridDummyVecEnv, make_grid_vec_env
 
 ENV_IDS = {
     "dcte/SingleRobotGrid-v0": "dcte_sb3.envs.single_robot:SingleRobotGridEnv",
@@ -36,6 +36,7 @@ __all__ = [
     "ENV_KINDS",
     "ENV_IDS",
     "GoalConditionedGridEnv",
+    "GridBatchVecEnv",
     "GridDummyVecEnv",
     "GridLayout",
     "GridParallelEnv",
@@ -49,6 +50,7 @@ __all__ = [
     "decode_joint_actions",
     "encode_joint_action",
     "encode_joint_actions",
+    "make_grid_vec_env",
     "parallel_env",
     "path_footprint",
     "scenario_env",

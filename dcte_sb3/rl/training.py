@@ -8,11 +8,10 @@ from dataclasses import dataclass
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs.grid_world import GridWorldEnv
-from dcte_sb3.envs.vec_env import GridDummyVecEnv
+from dcte_sb3.envs.vec_env import make_grid_vec_env
 from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout, StopAtDeadline
 
 
@@ -64,7 +63,7 @@ def train_on_grid(
     start = time.perf_counter()
     if deadline is not None:
         deadline.check(tb_log_name)
-    vec_env = make_vec_env(make_env, n_envs=n_envs, seed=seed, vec_env_cls=GridDummyVecEnv)
+    vec_env = make_grid_vec_env(make_env, n_envs=n_envs, seed=seed)
     model = make_model(env=vec_env, seed=seed, tensorboard_log=tensorboard_log)
     greedy = GreedyPathCallback(
         (make_eval_env or make_env)(),
