@@ -2,9 +2,11 @@ import copy
 
 import numpy as np
 import pytest
+import torch as th
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from dcte_sb3 import PERDQN
 from dcte_sb3.envs import (
     GoalConditionedGridEnv,
     GridDummyVecEnv,
@@ -160,3 +162,25 @@ def test_batched_vec_env_refuses_an_action_out_of_range():
     env.reset()
     with pytest.raises(ValueError, match="action 25 is not in Discrete"):
         env.step(np.array([0, 25]))
+
+
+def test_a_training_on_the_batched_env_makes_the_same_model_as_on_dummy_vec_env():
+    def trained_parameters(env):
+        model = PERDQN(
+            "MlpPolicy",
+            env,
+            learning_starts=40,
+            train_freq=4,
+            gradient_steps=2,
+            batch_size=16,
+            buffer_size=1_000,
+            target_update_interval=100,
+            policy_kwargs={"net_arch": [16]},
+            seed=0,
+        )
+        model.learn(800)
+        return th.cat([parameter.detach().ravel() for parameter in model.policy.parameters()])
+
+    batched = trained_parameters(make_grid_vec_env(joint_env, n_envs=4, seed=0))
+    one_by_one = trained_parameters(make_vec_env(joint_env, n_envs=4, seed=0, vec_env_cls=DummyVecEnv))
+    assert th.equal(batched, one_by_one)
