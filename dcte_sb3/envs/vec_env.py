@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from dcte_sb3.envs.grid_world import GridWorldEnv
 
@@ -63,11 +63,13 @@ class GridBatchVecEnv(GridDummyVecEnv):
         super().__init__(env_fns)
         self.batched = _steps_in_one_batch(self.envs)
         self._model = self.envs[0]
+        if self.batched:
+            self._take_states()
 
-    def reset(self):
+    def reset(self) -> VecEnvObs:
         observations = super().reset()
         if self.batched:
-            self._gather(range(self.num_envs))
+            self._take_states()
         return observations
 
     def step_wait(self) -> VecEnvStepReturn:
@@ -103,28 +105,30 @@ class GridBatchVecEnv(GridDummyVecEnv):
             if dones[env_idx]:
                 info["terminal_observation"] = observations[env_idx].copy()
                 observations[env_idx], self.reset_infos[env_idx] = env.reset()
-                self._gather((env_idx,))
+                self._take_state(env_idx)
             infos.append(info)
         return observations, rewards.astype(np.float32), dones, infos
 
-    def _gather(self, env_indices) -> None:
-        """Take the episode state of ``env_indices`` from their envs (after a reset)."""
-        if not hasattr(self, "_positions"):
-            envs = self.envs
-            self._positions = np.stack([env._positions for env in envs])
-            self._at_goal = np.stack([env._at_goal for env in envs])
-            self._t = np.array([env._t for env in envs], dtype=np.int64)
-            self._elapsed = np.array([env._elapsed for env in envs], dtype=np.int64)
-            self._flat_starts = np.stack([env._flat_starts for env in envs])
-            self._potentials = np.array([env._current_potential for env in envs], dtype=np.float64)
-            return
-        positions, at_goal, flat_starts = self._positions.copy(), self._at_goal.copy(), self._flat_starts.copy()
-        for env_idx in env_indices:
-            env = self.envs[env_idx]
-            positions[env_idx], at_goal[env_idx], flat_starts[env_idx] = env._positions, env._at_goal, env._flat_starts
-            self._t[env_idx], self._elapsed[env_idx] = env._t, env._elapsed
-            self._potentials[env_idx] = env._current_potential
-        self._positions, self._at_goal, self._flat_starts = positions, at_goal, flat_starts
+    def _take_states(self) -> None:
+        """The episode state of every env, stacked."""
+        envs = self.envs
+        self._positions = np.stack([env._positions for env in envs])
+        self._at_goal = np.stack([env._at_goal for env in envs])
+        self._t = np.array([env._t for env in envs], dtype=np.int64)
+        self._elapsed = np.array([env._elapsed for env in envs], dtype=np.int64)
+        self._flat_starts = np.stack([env._flat_starts for env in envs])
+        self._potentials = np.array([env._current_potential for env in envs], dtype=np.float64)
+
+    def _take_state(self, env_idx: int) -> None:
+        """The episode state of env ``env_idx``, after its reset."""
+        env = self.envs[env_idx]
+        # new arrays, not writes into the old: the infos handed out hold views of them
+        self._positions = self._positions.copy()
+        self._at_goal = self._at_goal.copy()
+        self._positions[env_idx], self._at_goal[env_idx] = env._positions, env._at_goal
+        self._flat_starts[env_idx] = env._flat_starts
+        self._t[env_idx], self._elapsed[env_idx] = env._t, env._elapsed
+        self._potentials[env_idx] = env._current_potential
 
 
 def _steps_in_one_batch(envs: list) -> bool:
