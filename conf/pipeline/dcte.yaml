@@ -6,7 +6,11 @@ defaults:
 
 _target_: dcte_sb3.pipeline.dcte.DCTEPipeline
 name: dcte
-max_rounds: 20         # rounds of conflict detection -> joint replanning -> splicing
+# Rounds of conflict detection -> joint replanning -> splicing. A run that needs more fails; one
+# that needs fewer is the same with any bound. At 20, maze-32-32-2 at 32 robots ran out of rounds
+# at 139 to 178 s of its 180 (pairs that come back round after round); with 30 seed 1's even-4
+# solved in 23 rounds (benchmarks/).
+max_rounds: 30
 # Robots replanned jointly at most: each round splits a cluster into disjoint groups of this
 # size from its conflicts in time order, replanned side by side. Pairs learn reliably where
 # four robots (625 joint actions) did not (benchmarks/); dense clusters then need rounds.

@@ -66,7 +66,7 @@ class DCTEPipeline(Pipeline):
 
     plan_individually: Callable[..., IndividualPaths]
     replan: Callable[..., Replan]
-    max_rounds: int = 20
+    max_rounds: int = 30
     max_robots: int = 2
     max_event_replans: int = 5
     groups_per_batch: int | None = None
