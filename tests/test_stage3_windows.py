@@ -408,6 +408,12 @@ def test_stage3_refuses_a_number_of_more_partners_that_is_no_count(count):
         check_joint_settings(reroute_more_partners=count)
 
 
+@pytest.mark.parametrize("steps", [0, -3, True])
+def test_stage3_refuses_steps_per_partner_below_one(steps):
+    with pytest.raises(ValueError, match=f"reroute_steps_per_partner must be .* at least 1 or null, got {steps}"):
+        check_joint_settings(reroute_steps_per_partner=steps)
+
+
 def test_a_reward_for_stepping_off_a_rested_goal_is_refused():
     with pytest.raises(ValueError, match="rested_leave_reward must be at most 0, got 0.5"):
         check_joint_settings(rested_leave_reward=0.5)
@@ -988,6 +994,27 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
     else:
         assert found.replan is None and found.record["partners"] == [[], [3]]
         assert found.record["result"] == "kept to the area: the ways meet 1 other robots, the paths 0 (0 more allowed)"
+
+
+@pytest.mark.parametrize("spare", [0, 1])
+def test_a_way_round_may_meet_one_more_robot_per_steps_it_saves(monkeypatch, spare):
+    plan = Plan((IN_THE_DOOR, THROUGH_THE_DOOR, UP_THROUGH_THE_OTHER_DOOR))
+    problem = PlanningProblem(DOORS, tuple(path[0] for path in plan.paths), tuple(path[-1] for path in plan.paths))
+    area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
+    monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
+    context = RunContext(agent=agent(), seed=0)
+    refused = replan_module.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0)
+    saved = 12 - refused.record["extra"]
+    assert refused.replan is None and saved > 1
+    found = replan_module.reroute_passers(
+        problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0, steps_per_partner=saved + spare
+    )
+    assert found.record["partners"] == [[], [3]]
+    if spare:
+        assert found.replan is None
+        assert found.record["result"].endswith("(0 more allowed)")
+    else:
+        assert found.replan is not None
 
 
 # Two robots run a one-cell corridor toward each other; the only siding, above (1, 3), is the

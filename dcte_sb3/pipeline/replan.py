@@ -238,6 +238,7 @@ def check_joint_settings(
     rested_leave_reward: float = 0.0,
     rested_return_reward: float | None = None,
     reroute_more_partners: int | None = 0,
+    reroute_steps_per_partner: int | None = None,
     blocker_above_steps: int | None = None,
     retry_model: Any = None,
     **_other: Any,
@@ -274,6 +275,9 @@ def check_joint_settings(
         raise ValueError(
             f"reroute_more_partners must be a number of robots (0: none, null: any), got {reroute_more_partners!r}"
         )
+    steps = reroute_steps_per_partner
+    if isinstance(steps, bool) or (steps is not None and steps < 1):
+        raise ValueError(f"reroute_steps_per_partner must be a number of steps of at least 1 or null, got {steps!r}")
     if retry_model is not None and not isinstance(retry_model, Mapping):
         raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
 
@@ -301,6 +305,7 @@ def replan_jointly(
     search_areas: bool = True,
     reroute_around_rest: bool = True,
     reroute_more_partners: int | None = 1,
+    reroute_steps_per_partner: int | None = 4,
     drop_needless_waits: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
@@ -373,6 +378,13 @@ def replan_jointly(
         than 180 s held at 32 robots (0 of 5 runs solved against 4 of 5); with 0, 17 of 36 ways
         were refused there; with 1 (the default) the sum of costs went from 1.143 to 1.120
         times the lower bound (benchmarks/).
+    :param reroute_steps_per_partner: one robot more than ``reroute_more_partners`` for every
+        this many steps the ways save against the area's plan (``None``: none): a way that
+        spares a resting robot a long step aside is worth a few new conflicts, which later
+        rounds settle with short windows. With 4, at 32 robots on room-32-32-4 (2 seeds x 5
+        runs) 81 of 97 ways were kept against 62 of 98, the robots' steps aside fell from 440
+        to 238 and the sum of costs from 1.113 to 1.099 times the lower bound in the median,
+        every run solved both ways (benchmarks/).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
@@ -454,6 +466,7 @@ def replan_jointly(
         rested_leave_reward=rested_leave_reward,
         rested_return_reward=rested_return_reward,
         reroute_more_partners=reroute_more_partners,
+        reroute_steps_per_partner=reroute_steps_per_partner,
         blocker_above_steps=blocker_above_steps,
     )
     start = time.perf_counter()
@@ -572,6 +585,7 @@ def replan_jointly(
                     context,
                     round_name,
                     more_partners=reroute_more_partners,
+                    steps_per_partner=reroute_steps_per_partner,
                 )
                 record["reroute"] = rerouted.record
                 env_steps += rerouted.env_steps
@@ -777,6 +791,7 @@ def reroute_passers(
     context: RunContext,
     round_name: str,
     more_partners: int | None = None,
+    steps_per_partner: int | None = None,
 ) -> _Rerouted:
     """Each robot of ``area`` that has not rested on its goal (``rested``) learns a new way alone,
     as in stage 1, to its goal on the grid with the goals of every other robot that rests on it
@@ -785,8 +800,9 @@ def reroute_passers(
     leaves the current paths at the latest step up to ``t_start`` from which the shortest way
     round arrives soonest (:func:`_leaving_step`), so the paths keep what they can of the
     conflicts settled before; the new ways' conflicts are the next round's, like any segment's.
-    Ways in conflict with more than ``more_partners`` robots beyond those the passers' current
-    paths are in conflict with (the group aside) are not kept either (``None``: any)."""
+    Nor are ways in conflict with more robots, beyond those the passers' current paths are in
+    conflict with (the group aside), than ``more_partners`` (``None``: any) plus one for every
+    ``steps_per_partner`` steps they save against the area's plan (``None``: none)."""
     passers = [robot for robot, rest in zip(area.robots, rested) if not rest]
     costs = plan.costs
     blocked = problem.grid.copy()
@@ -835,6 +851,8 @@ def reroute_passers(
     )
     segments = tuple(way + (way[-1],) * (t_end - t_start + 1 - len(way)) for way in ways)
     if more_partners is not None:
+        if steps_per_partner is not None:
+            more_partners += (window_extra_steps - added) // steps_per_partner
         before = set(conflict_partners(passers, detect_conflicts(plan))) - set(area.robots)
         rerouted = splice_paths(plan, whole.robots, t_start, t_end, segments)
         after = set(conflict_partners(passers, detect_conflicts(rerouted)))

@@ -62,6 +62,12 @@ reroute_around_rest: true
 # with both, given the time); with 2, 3 of 5 (one out of max_rounds); with any, 0 of 5: the new
 # conflicts took more rounds (benchmarks/).
 reroute_more_partners: 1
+# And one robot more for every this many steps the way saves against the area's plan (null:
+# none): sparing a resting robot a long step aside is worth a few new short conflicts. At 32
+# robots on room-32-32-4 (seeds 0 and 1) 81 of 97 ways were kept against 62 of 98, the steps
+# aside fell from 440 to 238, the sum of costs from 1.113 to 1.099 x the lower bound in the
+# median, all 10 runs solved either way (benchmarks/).
+reroute_steps_per_partner: 4
 # Judge and keep each solved greedy plan without the waits and loops it does not need (dropped
 # where the plan stays valid in the area, as stage 4 does after splicing): on paper3 (2 x 20
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
