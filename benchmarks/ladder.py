@@ -27,6 +27,7 @@ from pathlib import Path
 
 import yaml
 
+from dcte_sb3.cli.status import EXIT_BAD_INPUT
 from dcte_sb3.config import CONF_DIR
 
 LADDER_COUNTS = (4, 8, 16, 32, 64)
@@ -37,11 +38,14 @@ def preset_pipelines(preset: str) -> list[str]:
     return str(yaml.safe_load(text)["hydra"]["sweeper"]["params"]["pipeline"]).split(",")
 
 
-def sweep(preset: str, out: Path, overrides: list[str]) -> int:
+def sweep(preset: str, out: Path, overrides: list[str]) -> bool:
+    """Runs one sweep; ``False`` if dcte-run refused it whole as bad input (its one-line error on
+    stderr) before any job started, so that no later count or report can run on it either."""
     command = [sys.executable, "-m", "dcte_sb3.cli.run", "-m", f"+experiment={preset}", f"hydra.sweep.dir={out}"]
     command += overrides
     print("$ dcte-run " + " ".join(command[4:]), flush=True)
-    return subprocess.run(command, stdout=subprocess.DEVNULL).returncode
+    code = subprocess.run(command, stdout=subprocess.DEVNULL).returncode
+    return code != EXIT_BAD_INPUT or any(out.rglob(".hydra/overrides.yaml"))
 
 
 def success_by_pipeline(out: Path) -> dict[str, float]:
@@ -73,7 +77,7 @@ def machine() -> str:
     )
 
 
-def main() -> int:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("preset", help="a file name in conf/experiment/, e.g. movingai_room")
     parser.add_argument("--counts", type=int, nargs="*", default=None, help="robot counts, climbed in order")
@@ -81,26 +85,44 @@ def main() -> int:
     parser.add_argument("--pipelines", nargs="+", default=None, help="pipeline choices (default: the preset's)")
     parser.add_argument("--out", type=Path, default=None, help="default: runs/benchmarks/<preset>")
     parser.add_argument("overrides", nargs="*", help="more Hydra overrides for every run")
-    args = parser.parse_intermixed_args()
+    args = parser.parse_intermixed_args(argv)
+    # argparse gives --pipelines every word up to the next option, so `--pipelines dcte seed=1`
+    # would make `seed=1` a pipeline; a Hydra override (key=value) never names one.
+    if args.pipelines is not None:
+        args.overrides = [word for word in args.pipelines if "=" in word] + args.overrides
+        args.pipelines = [word for word in args.pipelines if "=" not in word]
+        if not args.pipelines:
+            parser.error("--pipelines needs at least one pipeline name")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     if not (CONF_DIR / "experiment" / f"{args.preset}.yaml").is_file():
         available = ", ".join(sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")))
         print(f"ladder.py: no experiment preset {args.preset!r} (available: {available})", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    unknown = [choice for choice in args.pipelines or [] if not (CONF_DIR / "pipeline" / f"{choice}.yaml").is_file()]
+    if unknown:
+        available = ", ".join(sorted(p.stem for p in (CONF_DIR / "pipeline").glob("*.yaml")))
+        print(f"ladder.py: no pipeline {unknown[0]!r} (available: {available})", file=sys.stderr)
+        return EXIT_BAD_INPUT
     out = args.out or Path("runs/benchmarks") / args.preset
     counts = args.counts if args.counts is not None else (LADDER_COUNTS if args.preset.startswith("movingai") else [])
     started = time.perf_counter()
     pipelines = args.pipelines or preset_pipelines(args.preset)
     if not counts:
-        sweep(args.preset, out / "sweep", [f"pipeline={','.join(pipelines)}", *args.overrides])
+        if not sweep(args.preset, out / "sweep", [f"pipeline={','.join(pipelines)}", *args.overrides]):
+            return EXIT_BAD_INPUT
     else:
         climbing = pipelines
         for count in counts:
             if not climbing:
                 break
             step = out / f"n{count}"
-            sweep(
-                args.preset, step, [f"scenario.num_robots={count}", f"pipeline={','.join(climbing)}", *args.overrides]
-            )
+            overrides = [f"scenario.num_robots={count}", f"pipeline={','.join(climbing)}", *args.overrides]
+            if not sweep(args.preset, step, overrides):
+                return EXIT_BAD_INPUT
             rates = success_by_pipeline(step)
             print("  " + ", ".join(f"{choice} {rate:.0%}" for choice, rate in rates.items()), flush=True)
             climbing = [choice for choice in climbing if rates.get(choice, 0.0) >= args.stop_below]

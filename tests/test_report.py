@@ -1,11 +1,13 @@
 """dcte-report: rows, outcomes, labels, runs.csv, ladder figures and report.html."""
 
 import csv
+import importlib.util
 import json
 import subprocess
 import sys
 import xml.etree.ElementTree as ElementTree
 from html.parser import HTMLParser
+from pathlib import Path
 
 import pytest
 import yaml
@@ -211,6 +213,34 @@ def test_the_smoke_experiment_runs_end_to_end_as_a_ladder(tmp_path):
         assert (tmp_path / "report" / name).is_file()
     records = [json.loads(path.read_text()) for path in tmp_path.rglob("result.json")]
     assert {r["time_limit_s"] for r in records} == {30} and all(r["lower_bound"] > 0 for r in records)
+
+
+def load_ladder():
+    spec = importlib.util.spec_from_file_location("ladder", Path(__file__).parents[1] / "benchmarks" / "ladder.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_ladders_overrides_after_its_pipelines_stay_overrides():
+    args = load_ladder().parse_args(
+        ["movingai_room", "--counts", "32", "--pipelines", "dcte", "cbs", "time_limit_s=180", "seed=1", "--out", "x"]
+    )
+    assert args.counts == [32] and args.pipelines == ["dcte", "cbs"]
+    assert args.overrides == ["time_limit_s=180", "seed=1"]
+
+
+def test_the_ladder_refuses_an_unknown_pipeline_in_one_line(capsys):
+    assert load_ladder().main(["smoke", "--pipelines", "dcte", "dcte_fast"]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("ladder.py: no pipeline 'dcte_fast' (available: cbs, dcte,") and error.count("\n") == 1
+
+
+def test_the_ladder_stops_on_a_sweep_refused_as_bad_input(tmp_path, capsys):
+    assert load_ladder().main(["smoke", "--counts", "2", "3", "--out", str(tmp_path), "seed=0,time_limit_s=9"]) == 2
+    out = capsys.readouterr().out
+    assert "scenario.num_robots=2" in out and "scenario.num_robots=3" not in out
+    assert not (tmp_path / "report").exists()
 
 
 def test_a_dcte_row_beside_a_refused_joint_dqn_has_no_speed_up(tmp_path):
