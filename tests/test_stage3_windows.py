@@ -702,10 +702,12 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
         RunContext(agent=agent(), seed=0),
         max_attempts=max_attempts,
         alone_attempts=alone_attempts,
+        seeds_per_area=1,
     )
     attempts = replan.report.details["attempts"]
     assert replan.segments is None and [env.n_robots for env in envs] == robots
     # the robots alone go over the areas again from the first, which grow as the joint ones did
+    # (after each training, with one seed per area)
     alone = [attempt for attempt in attempts if "alone" in attempt]
     assert [a["t"] for a in alone] == [[1, 5], [0, 6]][:alone_attempts]
     for env, attempt in zip(envs, attempts):

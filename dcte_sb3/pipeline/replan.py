@@ -294,7 +294,7 @@ def replan_jointly(
     growth: int = 1,
     max_attempts: int = 3,
     max_areas: int = 6,
-    seeds_per_area: int = 1,
+    seeds_per_area: int = 2,
     alone_attempts: int = 1,
     alone_first: bool = False,
     alone_first_max_steps: int | None = 7,
@@ -333,6 +333,8 @@ def replan_jointly(
         robot may have to step out of the way further than the first areas reach (benchmarks/).
     :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
         larger area is a harder learning problem, but one too small may hold no joint plan).
+        With 2, at 32 robots on maze-32-32-2 (6 seeds x 5 runs) 27 runs solved against 25
+        with 1, and no seed solved fewer (benchmarks/).
     :param alone_attempts: trainings of one robot alone once the joint ones are spent
         (``max_attempts`` that learned nothing, or ``max_areas`` tried): over the areas again
         from the first, the robot whose plan alone the search finds cheapest for the window

@@ -11,10 +11,11 @@ max_attempts: 3                    # joint trainings that learn no plan before t
 # margins 2 to 4, whose searches failed that pair in 11 rounds running of one run; margin 5
 # holds a 10-step plan (benchmarks/).
 max_areas: 6
-# Attempts (each with its own seed) on one area before it grows. In the first MovingAI ladder
-# runs both groups whose first training failed failed again with a new seed on the same area,
-# and one of them then solved on the larger one: so the area grows at each retry.
-seeds_per_area: 1
+# Attempts (each with its own seed) on one area before it grows: a larger area is a harder
+# learning problem. At 32 robots on maze-32-32-2 (seeds 0 to 5) 27 of 30 runs solved against 25
+# with 1 (never fewer at a seed; the runs with no give-up the same), room-32-32-4 10 of 10
+# either way (benchmarks/).
+seeds_per_area: 2
 # Trainings of one robot alone once the joint trainings are spent (0: none): over the areas
 # again from the first, the group's robot whose plan alone (one robot, 5 actions) the search
 # finds cheapest, the others held to their paths; areas where no robot has one are skipped.
