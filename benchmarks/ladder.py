@@ -98,15 +98,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if not (CONF_DIR / "experiment" / f"{args.preset}.yaml").is_file():
-        available = ", ".join(sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml")))
-        print(f"ladder.py: no experiment preset {args.preset!r} (available: {available})", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    unknown = [choice for choice in args.pipelines or [] if not (CONF_DIR / "pipeline" / f"{choice}.yaml").is_file()]
-    if unknown:
-        available = ", ".join(sorted(p.stem for p in (CONF_DIR / "pipeline").glob("*.yaml")))
-        print(f"ladder.py: no pipeline {unknown[0]!r} (available: {available})", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    for group, what, names in (
+        ("experiment", "experiment preset", [args.preset]),
+        ("pipeline", "pipeline", args.pipelines),
+    ):
+        unknown = [name for name in names or [] if not (CONF_DIR / group / f"{name}.yaml").is_file()]
+        if unknown:
+            available = ", ".join(sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml")))
+            print(f"ladder.py: no {what} {unknown[0]!r} (available: {available})", file=sys.stderr)
+            return EXIT_BAD_INPUT
     out = args.out or Path("runs/benchmarks") / args.preset
     counts = args.counts if args.counts is not None else (LADDER_COUNTS if args.preset.startswith("movingai") else [])
     started = time.perf_counter()
