@@ -176,7 +176,12 @@ def test_bad_scenarios_exit_2_with_one_line_and_no_run_output(tmp_path, name):
 
 def test_a_crashed_run_leaves_a_failed_result_and_its_traceback(tmp_path):
     # a stage callable that cannot take the stage's arguments: a crash inside the pipeline
-    completed, run_dir = dcte_run(tmp_path, "pipeline.plan_individually._target_=builtins.divmod", "plot=false")
+    completed, run_dir = dcte_run(
+        tmp_path,
+        "pipeline.plan_individually._target_=builtins.divmod",
+        "~pipeline.plan_individually.stop_at_shortest_path",  # else refused as bad input, before any stage
+        "plot=false",
+    )
     assert completed.returncode == 1
     assert "internal error: TypeError" in completed.stderr
     result = json.loads((run_dir / "result.json").read_text())
@@ -221,7 +226,8 @@ def test_a_swapped_stage_is_labelled_as_a_variant(tmp_path):
     assert completed.returncode == 0, completed.stderr
     result = json.loads((run_dir / "result.json").read_text())
     assert result["pipeline"] == "dcte"
-    assert result["label"] == "dcte[max_robots=3,plan_individually=astar]"
+    # stage 3 is the default, search-assisted one
+    assert result["label"] == "dcte[max_robots=3,plan_individually=astar]+search"
     assert result["lower_bound"] == 27 and result["optimal_sum_of_costs"] == 28  # paper3: 3 x 9, one wait
 
 
@@ -395,4 +401,11 @@ def test_bad_movingai_and_unreadable_files_exit_2_with_one_line(tmp_path, name):
     completed, run_dir = dcte_run(tmp_path, f"scenario.path={tmp_path / target}", "scenario.num_robots=1", timeout=120)
     assert completed.returncode == 2, completed.stderr
     assert completed.stderr.strip().count("\n") == 0 and message in completed.stderr, completed.stderr
+    assert not (run_dir / "result.json").exists()
+
+
+def test_the_unassisted_preset_refuses_a_part_that_needs_the_search(tmp_path):
+    completed, run_dir = dcte_run(tmp_path, "pipeline=dcte_unassisted", "pipeline.replan.alone_attempts=1", timeout=120)
+    assert completed.returncode == 2 and completed.stderr.count("\n") == 1, completed.stderr
+    assert "search_areas=false: alone_attempts=1 need(s) the joint search at solve time" in completed.stderr
     assert not (run_dir / "result.json").exists()

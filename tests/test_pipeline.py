@@ -52,7 +52,7 @@ class RecordingWorkers:
     def run(self, function, jobs, finished, output_dir=None):
         for job in jobs:
             self.order.append(job.robot)
-            finished(job, (job.robot, None, 0, 0.0))
+            finished(job, (job.robot, None, 0, 0.0, False))
 
     def close(self):
         pass

@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from dcte_sb3.cli.report import main as report_main
+from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE
 from dcte_sb3.reports.runs import launched_jobs, load_runs
 from dcte_sb3.reports.tables import RUN_COLUMNS, markdown, summarise
 
@@ -44,12 +45,12 @@ def rows_of(directory, by="scenario"):
 
 
 def test_rows_give_rates_ratios_shares_at_the_optimum_and_speedups(tmp_path):
-    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000)
-    fake_result(tmp_path / "b", "dcte", 1, True, 30, 4.0, 9000)
+    fake_result(tmp_path / "a", "dcte", 0, True, 28, 2.0, 8000, label="dcte_unassisted")
+    fake_result(tmp_path / "b", "dcte", 1, True, 30, 4.0, 9000, label="dcte_unassisted")
     fake_result(tmp_path / "c", "joint_dqn", 0, False, None, 30.0, 90000)
     fake_result(tmp_path / "d", "joint_dqn", 1, True, 28, 10.0, 40000)
     rows = rows_of(tmp_path)
-    dcte, joint = rows[("dcte", 3)], rows[("joint_dqn", 3)]
+    dcte, joint = rows[("dcte_unassisted", 3)], rows[("joint_dqn", 3)]
     assert dcte["success_rate"] == 1.0 and joint["success_rate"] == 0.5 and joint["failed"] == 1
     assert dcte["wall_time_median_s"] == 3.0 and dcte["sum_of_costs_median"] == 29
     assert dcte["cost_ratio_to_optimum_median"] == pytest.approx((1 + 30 / 28) / 2)
@@ -59,7 +60,7 @@ def test_rows_give_rates_ratios_shares_at_the_optimum_and_speedups(tmp_path):
     assert dcte["cost_ratio_to_lower_bound_max"] == pytest.approx(30 / 27)
     assert dcte["joint_dqn_over_dcte_wall_time"] == pytest.approx(20.0 / 3.0)  # failures count at their time
     table = markdown(list(rows.values()))
-    assert "| dcte | grid | 3 | 2 | 100% | 2 solved | 3.00 [2.00, 4.00] |" in table
+    assert "| dcte_unassisted | grid | 3 | 2 | 100% | 2 solved | 3.00 [2.00, 4.00] |" in table
     assert "| 1/2 | 1.036 [1.071] |" in table
 
 
@@ -206,13 +207,22 @@ def test_the_smoke_experiment_runs_end_to_end_as_a_ladder(tmp_path):
         timeout=600,
     )
     assert completed.returncode == 0, completed.stderr
-    assert "found 6 runs of 6 launched" in completed.stdout
+    assert "found 8 runs of 8 launched" in completed.stdout
     assert "| cbs | grid | 2 | 1 | 100% | 1 solved |" in completed.stdout
-    assert "| dcte | grid | 3 | 1 |" in completed.stdout and "| joint_dqn | grid | 3 | 1 |" in completed.stdout
+    for label in ("dcte+search", "dcte_unassisted", "joint_dqn"):
+        assert f"| {label} | grid | 3 | 1 |" in completed.stdout
     for name in ("runs.csv", "success_rate.png", "runtime.png", "report.html"):
         assert (tmp_path / "report" / name).is_file()
     records = [json.loads(path.read_text()) for path in tmp_path.rglob("result.json")]
     assert {r["time_limit_s"] for r in records} == {30} and all(r["lower_bound"] > 0 for r in records)
+    # what the learners were told follows the pipeline: joint searches only where labelled so
+    for record in records:
+        declared = {name for names in record["declared_assists"].values() for name in names}
+        assert set(record["assists"]) <= declared  # what was used, stage by stage
+        assert bool(declared & set(JOINT_SEARCH)) == record["label"].endswith("+search"), record["label"]
+        if record["label"] == "dcte_unassisted":
+            assert set(record["assists"]) <= declared <= set(SINGLE_ROBOT_DISTANCE) and record["assists"]
+            assert "stop_at_single_robot_optimum" not in declared
 
 
 def load_ladder():
@@ -244,7 +254,19 @@ def test_the_ladder_stops_on_a_sweep_refused_as_bad_input(tmp_path, capsys):
 
 
 def test_a_dcte_row_beside_a_refused_joint_dqn_has_no_speed_up(tmp_path):
-    fake_result(tmp_path / "d", "dcte", 0, True, 60, 5.0, 9000, robots=8)
+    fake_result(tmp_path / "d", "dcte", 0, True, 60, 5.0, 9000, robots=8, label="dcte_unassisted")
     fake_result(tmp_path / "j", "joint_dqn", 0, False, None, 0.1, 0, robots=8, refused="5**8 joint actions")
     rows = {row["pipeline"]: row for row in summarise(load_runs([tmp_path]).runs)}
-    assert rows["dcte"]["joint_dqn_over_dcte_wall_time"] is None and rows["joint_dqn"]["refused"] == 1
+    assert rows["dcte_unassisted"]["joint_dqn_over_dcte_wall_time"] is None and rows["joint_dqn"]["refused"] == 1
+
+
+def test_dcte_is_timed_against_the_joint_dqn_with_its_own_stop_rule(tmp_path):
+    fake_result(tmp_path / "s", "dcte", 0, True, 28, 1.0, 900, label="dcte+search")
+    fake_result(tmp_path / "u", "dcte", 0, True, 28, 4.0, 9000, label="dcte_unassisted")
+    fake_result(tmp_path / "js", "joint_dqn", 0, True, 28, 3.0, 30000, label="joint_dqn+search")
+    fake_result(tmp_path / "ju", "joint_dqn", 0, True, 28, 20.0, 90000)
+    fake_result(tmp_path / "old", "dcte", 0, True, 28, 2.0, 900)  # from before assists were recorded
+    rows = {row["pipeline"]: row for row in summarise(load_runs([tmp_path]).runs)}
+    assert rows["dcte+search"]["joint_dqn_over_dcte_wall_time"] == pytest.approx(3.0)  # not 20 / 1
+    assert rows["dcte_unassisted"]["joint_dqn_over_dcte_wall_time"] == pytest.approx(5.0)
+    assert rows["dcte"]["joint_dqn_over_dcte_wall_time"] is None

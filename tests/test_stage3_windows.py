@@ -124,7 +124,7 @@ def test_stage3_trains_on_no_area_the_search_proves_to_hold_no_joint_plan(seeds_
     assert len(attempts) == 4 and all(a["fewest_steps"] is None and "not trained" in a["result"] for a in attempts)
     assert [a["t"] for a in attempts] == [[1, 5], [0, 6], [0, 7], [0, 8]]  # every one larger
     assert all(a["lowest_cost"] is None for a in attempts)
-    assert replan.report.details["planner"] == "joint_per_dqn"
+    assert replan.report.details["planner"] == "joint_per_dqn+search"
 
 
 def learns_nothing(models=None, envs=None):
@@ -374,6 +374,17 @@ def test_a_training_stops_once_its_refined_plan_is_as_cheap_as_any(monkeypatch):
     assert stops == {False: False, True: True}  # only the refined plan reaches the lowest cost
 
 
+# stage 3 without the joint search: every part that needs it off (conf/pipeline/dcte_unassisted.yaml)
+WITHOUT_SEARCH = dict(
+    search_areas=False,
+    alone_attempts=0,
+    reroute_around_rest=False,
+    unconfirm_blocker=False,
+    initial_exploration_per_step=None,
+    patience_above_lowest=None,
+)
+
+
 @pytest.mark.parametrize("search_areas, patience", [(True, 4), (False, 2)])
 def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(monkeypatch, search_areas, patience):
     problem, plan = corridor()
@@ -385,9 +396,8 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
 
     monkeypatch.setattr(replan_module, "train_on_grid", no_training)
     with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(
-            problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), search_areas=search_areas
-        )
+        settings = {} if search_areas else WITHOUT_SEARCH
+        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), **settings)
     assert seen["patience"] == patience  # the agent's is 2
     assert seen["lowest_cost"] == (8 if search_areas else 4)  # the search's, or the shortest paths'
 
@@ -517,7 +527,7 @@ def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatc
 @pytest.mark.slow
 def test_the_joint_learner_takes_the_passing_robot_around_the_robot_resting_on_its_goal():
     """Seeds 0 to 5 took the loop (cost 8) 4 times and the siding (15) twice, with the default
-    rested_return_reward and with the paper's -1 alike (benchmarks/README.md); seed 1 is one of
+    rested_return_reward and with the paper's -1 alike (benchmarks/notes/2026-12-24-experiment-log.md); seed 1 is one of
     the four either way."""
     problem, plan = resting_and_passing()
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=1))
@@ -776,7 +786,7 @@ def stored_window(name, file="maze32_even1_32robots.json"):
 
 def test_a_maze_pair_the_joint_learner_fails_is_solved_by_one_robot_alone():
     """Robots 31 and 32 of maze-32-32-2 at 32 robots (round 9): the joint learner learned no
-    plan on its 5 x 5 area for 4 seeds of 4 at 15,000 steps (benchmarks/README.md); robot 31
+    plan on its 5 x 5 area for 4 seeds of 4 at 15,000 steps (benchmarks/notes/2026-12-24-experiment-log.md); robot 31
     alone, robot 32 held, finds the window's shortest plan."""
     problem, plan, group, margin = stored_window("maze32 even-1 round9 robots 31-32")
     conflicts = detect_conflicts(plan)
@@ -805,7 +815,7 @@ def test_a_maze_pair_gives_way_round_a_robot_resting_on_its_goal_with_no_return_
     """Robots 13 and 29 of maze-32-32-2 at 32 robots (round 7): robot 13 rests on its goal and
     the area's cheapest plan keeps it there, robot 29 stepping aside for a confirmed robot and
     back onto its window start. With the paper's -1 for that step the first attempt gave up at
-    16,000 env steps in the run and in three replays (benchmarks/README.md)."""
+    16,000 env steps in the run and in three replays (benchmarks/notes/2026-12-24-experiment-log.md)."""
     problem, plan, group, margin = stored_window("maze32 even-1 round7 robots 13-29", RESTING_WINDOWS)
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(

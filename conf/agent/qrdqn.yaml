@@ -1,6 +1,6 @@
 # The tuned preset with QR-DQN (sb3-contrib) in place of DQN, on the same prioritized replay:
 #   dcte-run agent=qrdqn
-# Each action's return is learnt as 25 quantiles instead of one mean; benchmarks/README.md
+# Each action's return is learnt as 25 quantiles instead of one mean; benchmarks/notes/2026-12-24-experiment-log.md
 # compares it with PERDQN on stage 1 and stage 3.
 defaults:
   - tuned

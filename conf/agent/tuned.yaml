@@ -1,4 +1,4 @@
-# The default agent: chosen by measurement on paper3's single robots (benchmarks/README.md) to
+# The default agent: chosen by measurement on paper3's single robots (benchmarks/notes/2026-12-24-experiment-log.md) to
 # learn the optimal path reliably and fast on a 2-core machine. Differences from the paper:
 model:
   _target_: dcte_sb3.PERDQN

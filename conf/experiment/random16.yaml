@@ -17,7 +17,7 @@ hydra:
     dir: runs/experiments/random16/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      pipeline: dcte,joint_dqn,cbs
+      pipeline: dcte,dcte_unassisted,joint_dqn,cbs
       scenario.num_robots: 2,4,6,8
       scenario.instance: 0,1,2,3,4
       seed: 0,1,2

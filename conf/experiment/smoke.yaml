@@ -21,7 +21,7 @@ hydra:
     dir: runs/experiments/smoke/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      pipeline: dcte,joint_dqn,cbs
+      pipeline: dcte,dcte_unassisted,joint_dqn,cbs
       scenario.num_robots: 2,3
       scenario.instance: 0
       seed: 0

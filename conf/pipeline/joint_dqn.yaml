@@ -5,3 +5,8 @@ name: joint_dqn
 timesteps_per_robot: 30000
 max_joint_actions: 3125    # 5 robots; beyond that use pipeline=dcte
 max_event_replans: 5
+# Also stop the training once its greedy plan costs the whole problem's optimum, which CBS finds
+# before training (an assist, stop_at_search_optimum, labelled joint_dqn+search): the stop rule
+# of search-assisted DCTE, for a like-for-like pair where the whole problem's search is feasible.
+stop_at_optimum: false
+optimum_time_limit_s: 10   # CBS's time for that optimum; a problem it does not solve is refused

@@ -44,6 +44,7 @@ from dcte_sb3.cli.status import (
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.memory import PeakMemory
+from dcte_sb3.pipeline.assists import search_tag
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
 from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
 from dcte_sb3.pipeline.plan import StageReport
@@ -196,7 +197,11 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         deadline=deadline,
     )
     variant = run_variant(pipeline.name, choices, task_overrides)
-    label = run_label(pipeline.name, variant)
+    try:
+        declared = pipeline.declared_assists(cfg.agent)
+    except AgentConfigError as error:
+        raise BadInput(str(error)) from None
+    label = run_label(pipeline.name, variant) + search_tag(name for names in declared.values() for name in names)
     print(f"dcte-run: {label} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
     finished: list[StageReport] = []
 
@@ -210,6 +215,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
             time.perf_counter() - started if wall_time_s is None else wall_time_s,
             label=label,
             variant=variant,
+            declared_assists={stage: list(names) for stage, names in declared.items()},
             time_limit_s=limit,
             peak_memory_mb=memory.peak_mb,
             **extra,

@@ -10,7 +10,7 @@ observation space    ``observation="local"`` (default): ``Dict`` of ``cell``, th
                      cells])``, the robot's and the goal's cell index, both one-hot encoded
                      by SB3. On room-32-32-4 after 300,000 steps the local form's greedy policy
                      reached 65 of 100 random goals, the two one-hot cells 7 of 100 after 150,000
-                     (benchmarks/README.md). :class:`HindsightGoalGridEnv` has the form SB3's
+                     (benchmarks/notes/2026-12-24-experiment-log.md). :class:`HindsightGoalGridEnv` has the form SB3's
                      ``HerReplayBuffer`` needs
 task                 at each reset a start and a goal, distinct and drawn uniformly from the
                      map's largest connected free area with the env's own random generator, or

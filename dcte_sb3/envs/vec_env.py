@@ -6,7 +6,7 @@ all its copies of an env with one batch of numpy operations.
   learner already holds. The grid envs (:class:`~dcte_sb3.envs.GridWorldEnv` and its subclasses)
   return a new info dict with new arrays at every step and never touch them again, so the copy
   only costs time: 7 % of stage 3's trainings under cProfile, 3 % of their time unprofiled, and
-  no difference beyond the noise in whole runs (benchmarks/README.md). This class returns the
+  no difference beyond the noise in whole runs (benchmarks/notes/2026-12-24-experiment-log.md). This class returns the
   infos themselves; everything else is ``DummyVecEnv``'s.
 * :class:`GridBatchVecEnv`: a step of a grid env is a few dozen numpy calls on arrays of a few
   robots, whose per-call cost, not the arithmetic, is most of its time; stepping 8 copies one

@@ -49,6 +49,11 @@ class Pipeline(ABC):
     name: str
     max_event_replans: int
 
+    def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
+        """Per stage, the assists its learners are told with ``agent``
+        (:mod:`dcte_sb3.pipeline.assists`); none for a pipeline that learns nothing."""
+        return {}
+
     @abstractmethod
     def plan(
         self,

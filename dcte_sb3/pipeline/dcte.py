@@ -9,8 +9,8 @@
    spliced in before the next batch replans
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``;
    a round whose plan is one of an earlier round's (``returned_to_round`` in its
-   ``path_connection`` report) turns stage 3's ``alone_first`` off and its
-   ``confirm_idle_partners`` on for the rounds after it (:func:`_after_a_return`)
+   ``path_connection`` report) turns stage 3's ``alone_first`` off and, with its area search,
+   its ``confirm_idle_partners`` on for the rounds after it (:func:`_after_a_return`)
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
    stand while the others keep their remaining paths.
@@ -19,12 +19,14 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import time
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, replace
 
 from omegaconf import OmegaConf
 
+from dcte_sb3.pipeline.assists import declared_assists
 from dcte_sb3.pipeline.base import Pipeline
 from dcte_sb3.pipeline.cache import (
     decode_area,
@@ -85,8 +87,16 @@ class DCTEPipeline(Pipeline):
             raise ValueError(
                 f"groups_per_batch must be a positive number of groups or null, got {self.groups_per_batch!r}"
             )
+        for stage, callable_ in (("plan_individually", self.plan_individually), ("replan", self.replan)):
+            _check_keywords(stage, callable_)
         if getattr(self.replan, "func", None) is replan_jointly:
             check_joint_settings(**self.replan.keywords)
+
+    def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
+        return {
+            "decentralized_planning": declared_assists(self.plan_individually, agent),
+            "joint_replanning": declared_assists(self.replan, agent),
+        }
 
     def plan(
         self,
@@ -224,6 +234,18 @@ class DCTEPipeline(Pipeline):
         return f"{job.round_name}_robots{'-'.join(str(robot + 1) for robot in job.group)}_{digest}"
 
 
+def _check_keywords(stage: str, callable_: Callable) -> None:
+    """Refuse a stage's settings that its function does not take (a preset's setting left over
+    after the stage was swapped, say), when the pipeline is built instead of in a worker."""
+    func = getattr(callable_, "func", None)
+    if func is None:
+        return
+    try:
+        inspect.signature(func).bind_partial(**callable_.keywords)
+    except TypeError as error:
+        raise ValueError(f"pipeline.{stage}: {getattr(func, '__name__', func)}: {error}") from None
+
+
 def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
     """``replan`` for the rounds after one whose plan was an earlier round's: stage 3 without
     ``alone_first`` and with ``confirm_idle_partners``; any other stage 3 as it is.
@@ -238,11 +260,10 @@ def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
     if getattr(replan, "func", replan) is not replan_jointly:
         return replan
     keywords = getattr(replan, "keywords", {})
-    changes = {
-        key: value
-        for key, value in (("alone_first", False), ("confirm_idle_partners", True))
-        if keywords.get(key, False) != value
-    }
+    wanted = {"alone_first": False}
+    if keywords.get("search_areas", True):
+        wanted["confirm_idle_partners"] = True  # a search-gated part: not without the search
+    changes = {key: value for key, value in wanted.items() if keywords.get(key, False) != value}
     return functools.partial(replan, **changes) if changes else replan
 
 

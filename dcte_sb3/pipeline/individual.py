@@ -17,6 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.deadline import Deadline
 from dcte_sb3.envs import SingleRobotGridEnv
+from dcte_sb3.pipeline.assists import AssistLog, env_assists
 from dcte_sb3.pipeline.astar import shortest_path
 from dcte_sb3.pipeline.cache import decode_path, encode_path, input_digest
 from dcte_sb3.pipeline.plan import Path, StageReport
@@ -48,7 +49,7 @@ def single_robot_budget(agent: DictConfig, shortest: int) -> int:
 
     Steps to a first solved greedy path grow with the path's length, not with the map: about
     500 per step plus 2,000 for the tuned preset, on 32 x 32 and 64 x 64 MovingAI rooms alike
-    (benchmarks/README.md), so a fixed budget that suits short paths fails long ones.
+    (benchmarks/notes/2026-12-24-experiment-log.md), so a fixed budget that suits short paths fails long ones.
     """
     per_step = agent.get("single_robot_timesteps_per_step") or 0
     return int(agent.single_robot_timesteps) + int(per_step) * int(shortest)
@@ -72,7 +73,7 @@ def single_robot_envs(
     ``single_robot_exploring_starts`` (default 0), the rollouts always from ``start``.
 
     On a long path the greedy rollout otherwise reaches the far cells only once the near ones are
-    learned (about one cell per target update, benchmarks/README.md); with 0.9 stage 1 took a
+    learned (about one cell per target update, benchmarks/notes/2026-12-24-experiment-log.md); with 0.9 stage 1 took a
     third to a half of the env steps on maze-32-32-2 (benchmarks/).
     """
     options = env_options(agent)
@@ -101,9 +102,15 @@ class _RobotJob:
     model_path: str | None
     progress_bar: bool
     deadline: Deadline | None
+    stop_at_shortest_path: bool = True
 
 
-def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
+#: a robot's training: the robot, its path (``None``: none learned), env steps, seconds, and
+#: whether it stopped because its greedy path was as short as the robot's distance
+RobotResult = tuple[int, Path | None, int, float, bool]
+
+
+def _learn_one(job: _RobotJob) -> RobotResult:
     th.set_num_threads(1)
     make_env, make_eval_env = single_robot_envs(job.agent, job.grid, job.start, job.goal)
     early = job.agent.early_stopping
@@ -121,10 +128,10 @@ def _learn_one(job: _RobotJob) -> tuple[int, Path | None, int, float]:
         progress_bar=job.progress_bar,
         model_path=job.model_path,
         deadline=job.deadline,
-        lowest_cost=job.shortest,
+        lowest_cost=job.shortest if job.stop_at_shortest_path else None,
     )
     path = tuple(result.best.path()) if result.best is not None else None
-    return job.robot, path, result.env_steps, result.wall_time_s
+    return job.robot, path, result.env_steps, result.wall_time_s, result.stopped_at_lowest_cost
 
 
 def _robot_job(
@@ -137,6 +144,7 @@ def _robot_job(
     seed: int,
     name: str,
     progress_bar: bool,
+    stop_at_shortest_path: bool = True,
 ) -> _RobotJob:
     """One robot's training job with the run's agent, logs, models directory and deadline."""
     return _RobotJob(
@@ -152,6 +160,7 @@ def _robot_job(
         model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
         progress_bar=progress_bar,
         deadline=context.deadline,
+        stop_at_shortest_path=stop_at_shortest_path,
     )
 
 
@@ -161,19 +170,45 @@ def learn_one_path(
     """One robot's greedy path learned alone on ``grid``, as stage 1 learns it, in this process:
     the path (``None`` if none was learned), the env steps and the seconds it trained."""
     job = _robot_job(grid, start, goal, shortest, 0, context, seed, name, progress_bar=False)
-    _, path, steps, seconds = _learn_one(job)
+    _, path, steps, seconds, _ = _learn_one(job)
     return path, steps, seconds
 
 
 def _cache_key(job: _RobotJob, round_name: str) -> str:
-    digest = input_digest(job.grid, job.start, job.goal, job.seed, OmegaConf.to_container(job.agent))
+    agent = OmegaConf.to_container(job.agent)
+    # a stop rule of the default leaves the key as it was, so earlier runs' caches stay valid
+    stop = () if job.stop_at_shortest_path else ("no_stop_at_shortest_path",)
+    digest = input_digest(job.grid, job.start, job.goal, job.seed, agent, *stop)
     return f"{round_name}_robot{job.robot + 1}_{digest}"
 
 
+def stage1_assists(agent: DictConfig, stop_at_shortest_path: bool = True, **_settings) -> tuple[str, ...]:
+    """What stage 1's learners are told besides their rewards (:mod:`dcte_sb3.pipeline.assists`):
+    the env's single-robot distances, the budget from the robot's distance, exploring starts
+    chosen by distance, and the stop at the distance (with early stopping on)."""
+    names = list(env_assists(env_options(agent)))
+    if agent.get("single_robot_timesteps_per_step"):
+        names.append("single_robot_distance_budget")
+    if exploring_starts(agent) > 0:
+        names.append("single_robot_distance_exploring_starts")
+    if stop_at_shortest_path and agent.early_stopping.patience is not None:
+        names.append("stop_at_single_robot_optimum")
+    return tuple(names)
+
+
 def learn_individual_paths(
-    problem: PlanningProblem, robots: Sequence[int], context: RunContext, round_name: str = "stage1"
+    problem: PlanningProblem,
+    robots: Sequence[int],
+    context: RunContext,
+    round_name: str = "stage1",
+    stop_at_shortest_path: bool = True,
 ) -> IndividualPaths:
-    """Train each robot in ``robots`` alone and return its greedy path."""
+    """Train each robot in ``robots`` alone and return its greedy path.
+
+    :param stop_at_shortest_path: a training stops at once when its greedy path is as short as
+        the robot's breadth-first distance to its goal, which it cannot beat (an assist:
+        ``stop_at_single_robot_optimum``); ``False``: it stops on its patience or budget only.
+    """
     start = time.perf_counter()
     paths: dict[int, Path] = {}
     jobs = []
@@ -193,6 +228,7 @@ def learn_individual_paths(
                 robot_seed(context.seed, robot),
                 name,
                 progress_bar=context.progress_bar and context.workers.runs_in_process,
+                stop_at_shortest_path=stop_at_shortest_path,
             )
         )
     results = []
@@ -203,15 +239,19 @@ def learn_individual_paths(
         for job in list(jobs):
             entry = cache.load(keys[job.robot])
             if entry is not None:
-                results.append((job.robot, decode_path(entry["path"]), entry["env_steps"], entry["wall_time_s"]))
+                stopped = bool(entry.get("stopped_at_shortest_path", False))
+                results.append(
+                    (job.robot, decode_path(entry["path"]), entry["env_steps"], entry["wall_time_s"], stopped)
+                )
                 resumed.append(job.robot + 1)
                 jobs.remove(job)
 
-    def finished(job: _RobotJob, result: tuple[int, Path | None, int, float]) -> None:
+    def finished(job: _RobotJob, result: RobotResult) -> None:
         results.append(result)
         if cache is not None:
-            robot, path, steps, seconds = result
-            cache.store(keys[robot], {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds})
+            robot, path, steps, seconds, stopped = result
+            entry = {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds}
+            cache.store(keys[robot], entry | {"stopped_at_shortest_path": stopped})
 
     # Longest shortest path first: a robot's training takes about 300 env steps per step of it
     # (MovingAI maps), and the workers then end together instead of one training the last
@@ -224,12 +264,17 @@ def learn_individual_paths(
     context.workers.run(_learn_one, jobs, finished, context.run_dir)
     env_steps = 0
     per_robot = {}
-    for robot, path, steps, seconds in sorted(results, key=lambda result: result[0]):
+    # no agent: every robot starts on its goal, and nothing learns
+    assists = AssistLog(() if context.agent is None else stage1_assists(context.agent, stop_at_shortest_path))
+    for robot, path, steps, seconds, stopped in sorted(results, key=lambda result: result[0]):
         env_steps += steps
         per_robot[str(robot + 1)] = {"env_steps": steps, "wall_time_s": round(seconds, 3)}
         if path is not None:
             paths[robot] = path
-    details = {"planner": "per_dqn", "robots": per_robot}
+        for name in assists.declared:
+            if name != "stop_at_single_robot_optimum" or stopped:
+                assists.use(name)
+    details = {"planner": "per_dqn", "robots": per_robot, "assists": assists.to_dict()}
     if resumed:
         details["resumed_robots"] = sorted(resumed)
     return _stage_output(robots, paths, start, env_steps, details)
@@ -260,3 +305,6 @@ def _stage_output(
         details=details | {"failed": [robot + 1 for robot in failed]},
     )
     return IndividualPaths(paths=paths, failed=failed, report=report)
+
+
+learn_individual_paths.declared_assists = stage1_assists  # type: ignore[attr-defined]

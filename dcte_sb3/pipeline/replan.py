@@ -52,6 +52,7 @@ from dcte_sb3.envs.search import (
     lowest_sum_of_costs,
 )
 from dcte_sb3.pipeline.ahead import PresumedFailed, TrainAhead, can_fork, left_behind, settled_in_fork
+from dcte_sb3.pipeline.assists import AssistLog, env_assists, search_tag
 from dcte_sb3.pipeline.astar import space_time_astar
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.individual import learn_one_path, robot_seed
@@ -241,6 +242,12 @@ def check_joint_settings(
     reroute_steps_per_partner: int | None = None,
     blocker_above_steps: int | None = None,
     retry_model: Any = None,
+    search_areas: bool = True,
+    alone_first: bool = False,
+    reroute_around_rest: bool = False,
+    unconfirm_blocker: bool = False,
+    confirm_idle_partners: bool = False,
+    initial_exploration_per_step: float | None = None,
     **_other: Any,
 ) -> None:
     """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
@@ -280,6 +287,22 @@ def check_joint_settings(
         raise ValueError(f"reroute_steps_per_partner must be a number of steps of at least 1 or null, got {steps!r}")
     if retry_model is not None and not isinstance(retry_model, Mapping):
         raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
+    if not search_areas:
+        needing = {
+            "alone_attempts": alone_attempts,
+            "alone_first": alone_first,
+            "reroute_around_rest": reroute_around_rest,
+            "unconfirm_blocker": unconfirm_blocker,
+            "confirm_idle_partners": confirm_idle_partners,
+            "initial_exploration_per_step": initial_exploration_per_step,
+            "patience_above_lowest": patience_above_lowest,
+        }
+        on = [f"{name}={value}" for name, value in needing.items() if value not in (None, False, 0)]
+        if on:
+            raise ValueError(
+                f"search_areas=false: {', '.join(on)} need(s) the joint search at solve time; turn them off"
+                " (0, false or null) or use pipeline=dcte_unassisted"
+            )
 
 
 @settled_in_fork
@@ -307,6 +330,7 @@ def replan_jointly(
     reroute_more_partners: int | None = 1,
     reroute_steps_per_partner: int | None = 4,
     drop_needless_waits: bool = True,
+    stop_at_known_cost: bool = True,
     patience_above_lowest: int | None = 4,
     rested_leave_reward: float = -3.0,
     rested_return_reward: float | None = 0.0,
@@ -389,6 +413,11 @@ def replan_jointly(
         every run solved both ways (benchmarks/).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
+    :param stop_at_known_cost: a training stops at once when its greedy plan costs the area's
+        known lowest: the search's lowest sum of costs, or without the search the sum of the
+        robots' own shortest paths (``False``: on its patience or budget only, as the joint DQN
+        baseline does). The assists ``stop_at_search_optimum`` and
+        ``stop_at_single_robot_lower_bound`` (:mod:`dcte_sb3.pipeline.assists`).
     :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
         a training on an area whose lowest cost the search found, if longer than the agent's:
         such a training stops at once on a plan that cheap, so the longer patience only goes to
@@ -470,9 +499,36 @@ def replan_jointly(
         reroute_more_partners=reroute_more_partners,
         reroute_steps_per_partner=reroute_steps_per_partner,
         blocker_above_steps=blocker_above_steps,
+        search_areas=search_areas,
+        alone_first=alone_first,
+        reroute_around_rest=reroute_around_rest,
+        unconfirm_blocker=unconfirm_blocker,
+        confirm_idle_partners=confirm_idle_partners,
+        initial_exploration_per_step=initial_exploration_per_step,
     )
     start = time.perf_counter()
-    details: dict[str, Any] = {"planner": "joint_per_dqn", "robots": [robot + 1 for robot in cluster], "attempts": []}
+    assists = AssistLog(
+        stage3_assists(
+            context.agent,
+            search_areas=search_areas,
+            stop_at_known_cost=stop_at_known_cost,
+            patience_above_lowest=patience_above_lowest,
+            initial_exploration_per_step=initial_exploration_per_step,
+            unconfirm_blocker=unconfirm_blocker,
+            alone_attempts=alone_attempts,
+            alone_first=alone_first,
+            reroute_around_rest=reroute_around_rest,
+            confirm_idle_partners=confirm_idle_partners,
+            drop_needless_waits=drop_needless_waits,
+            env=env,
+            model=model,
+        )
+    )
+    details: dict[str, Any] = {
+        "planner": "joint_per_dqn" + search_tag(assists.declared),
+        "robots": [robot + 1 for robot in cluster],
+        "attempts": [],
+    }
     agent, options = joint_agent(context.agent, model, env)
     retry_agent, retry_options = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
     retried = model_changes(agent, retry_agent)
@@ -517,9 +573,10 @@ def replan_jointly(
                     blocker = first_area_blocker
                 else:
                     first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
-                    blocker = _blocking_robot(
-                        problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
-                    )
+                    with assists.timed("robot_left_out_by_search"):
+                        blocker = _blocking_robot(
+                            problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                        )
             if blocker is None:
                 break
             partners = _unconfirm(details, partners, blocker[0])
@@ -539,9 +596,10 @@ def replan_jointly(
         alone = None
         if splitting:
             # the robots alone are searched instead: the joint search said its piece before
-            alone = _alone_in_area(
-                problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
-            )
+            with assists.timed("robot_alone_by_search"):
+                alone = _alone_in_area(
+                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
+                )
             if alone is None:
                 record["result"] = (
                     "no robot of the group has a plan alone in this area (exhaustive search): not trained"
@@ -558,14 +616,16 @@ def replan_jointly(
             # no joint plan costs less than the sum of the robots' own shortest paths
             lowest_cost = int(probe.shortest_distances.sum())
             if search_areas:
-                lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
+                with assists.timed("joint_search_feasibility"):
+                    lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
                 # a search too large to decide has no fewest_steps, and seeks no blocker
                 fewest = record.get("fewest_steps", 0)
                 if seek_blocker_first and area_index == 0 and (fewest is None or fewest > blocker_above_steps):
                     seek_blocker_first = False
-                    blocker = _blocking_robot(
-                        problem, plan, area, options, confirmed_paths_as, safety_margin, partners, context.deadline
-                    )
+                    with assists.timed("robot_left_out_by_search"):
+                        blocker = _blocking_robot(
+                            problem, plan, area, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                        )
                     first_area_blocker, first_area_searched = blocker, True
                     if blocker is not None and blocker[1] <= blocker_above_steps:
                         blocker_sought = True
@@ -578,6 +638,7 @@ def replan_jointly(
                     continue
             if not reroute_tried and record.get("resting_robots_stay") is False:
                 reroute_tried = True
+                assists.use("reroute_gated_by_search")
                 rerouted = reroute_passers(
                     problem,
                     plan,
@@ -593,13 +654,22 @@ def replan_jointly(
                 env_steps += rerouted.env_steps
                 if rerouted.replan is not None:
                     record["result"] = "not trained: rerouted around the resting robots"
-                    report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
+                    report = _stage_report(start, env_steps, True, details, assists)
                     return replace(rerouted.replan, report=report)
             if alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
                 alone_first_tried = True
-                candidate = _alone_in_area(
-                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
-                )
+                with assists.timed("robot_alone_by_search"):
+                    candidate = _alone_in_area(
+                        problem,
+                        plan,
+                        area,
+                        options,
+                        confirmed_paths_as,
+                        safety_margin,
+                        partners,
+                        rested,
+                        context.deadline,
+                    )
                 if (
                     candidate is not None
                     and candidate.record["window_cost"] <= record["lowest_cost"]
@@ -623,6 +693,7 @@ def replan_jointly(
             fewest_steps = alone.record["fewest_steps"]
             make_env = alone.make_env
         else:
+            held_started = time.perf_counter()
             held = _hold_idle_partners(
                 area_env,
                 options,
@@ -634,6 +705,8 @@ def replan_jointly(
                 fewest_steps,
                 context.deadline,
             )
+            if idle and fewest_steps is not None:
+                assists.use("idle_partners_by_search", time.perf_counter() - held_started)
             if held is not None:
                 probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
                 record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
@@ -666,11 +739,13 @@ def replan_jointly(
             eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
             record["exploration_initial_eps"] = round(eps, 4)
             make_model = functools.partial(make_model, exploration_initial_eps=eps)
+            assists.use("exploration_from_search")
         name = f"{round_name}_robots{'-'.join(str(r + 1) for r in train_area.robots)}_attempt{attempt + 1}"
         early = attempt_agent.early_stopping
         patience = early.patience
         if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
             patience = max(int(patience), int(patience_above_lowest))
+            assists.use("patience_from_search")
         # a spare worker may go on ahead, presuming that this attempt learns no plan
         ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
         try:
@@ -688,7 +763,7 @@ def replan_jointly(
                 progress_bar=context.progress_bar,
                 model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
                 deadline=context.deadline,
-                lowest_cost=lowest_cost,
+                lowest_cost=lowest_cost if stop_at_known_cost else None,
                 give_up_after=None if give_up_steps is None else int(give_up_steps) * _pairs(train_area),
                 refine=functools.partial(_judged, probe, rested, drop_needless_waits),
                 callback=ahead,
@@ -704,6 +779,7 @@ def replan_jointly(
             raise
         # the fork gone on ahead of this attempt, in the process that trained it
         fork = None if ahead is None else ahead.fork
+        _record_training_assists(assists, result, searched=record.get("lowest_cost") is not None or alone is not None)
         env_steps += result.env_steps
         trainings += not first_alone
         alone_trainings += splitting
@@ -731,9 +807,73 @@ def replan_jointly(
         segments = tuple(
             tuple(train_area.to_global(cell) for cell in result.best.path(k)) for k in range(len(train_area.robots))
         )
-        report = StageReport(STAGE, time.perf_counter() - start, env_steps, True, details)
-        return Replan(train_area, segments, report)
-    return Replan(area, None, StageReport(STAGE, time.perf_counter() - start, env_steps, False, details))
+        return Replan(train_area, segments, _stage_report(start, env_steps, True, details, assists))
+    return Replan(area, None, _stage_report(start, env_steps, False, details, assists))
+
+
+def stage3_assists(
+    agent: Any,
+    *,
+    search_areas: bool = True,
+    stop_at_known_cost: bool = True,
+    patience_above_lowest: int | None = 4,
+    initial_exploration_per_step: float | None = 0.1,
+    unconfirm_blocker: bool = True,
+    alone_attempts: int = 1,
+    alone_first: bool = False,
+    reroute_around_rest: bool = True,
+    confirm_idle_partners: bool = False,
+    drop_needless_waits: bool = True,
+    env: dict[str, Any] | None = None,
+    model: dict[str, Any] | None = None,
+    **_settings: Any,
+) -> tuple[str, ...]:
+    """What :func:`replan_jointly`'s learners are told besides their rewards with these settings
+    (:mod:`dcte_sb3.pipeline.assists`); a search-assisted one's planner is ``joint_per_dqn+search``."""
+    joint, options = joint_agent(agent, model, env)
+    names = list(env_assists(options))
+    stops = joint.early_stopping.patience is not None and stop_at_known_cost
+    if stops:
+        # without the search, or where it is undecided, the known cost is the robots' own shortest paths
+        names.append("stop_at_single_robot_lower_bound")
+    if search_areas:
+        switched = (
+            ("joint_search_feasibility", True),
+            ("stop_at_search_optimum", stops),
+            ("patience_from_search", patience_above_lowest is not None and joint.early_stopping.patience is not None),
+            ("exploration_from_search", initial_exploration_per_step is not None),
+            ("robot_left_out_by_search", unconfirm_blocker),
+            ("robot_alone_by_search", bool(alone_attempts) or alone_first),
+            ("reroute_gated_by_search", reroute_around_rest),
+            ("idle_partners_by_search", confirm_idle_partners),
+        )
+        names += [name for name, on in switched if on]
+    if drop_needless_waits:
+        names.append("waits_dropped_by_plan_check")
+    return tuple(names)
+
+
+replan_jointly.declared_assists = stage3_assists  # type: ignore[attr-defined]
+
+
+def _record_training_assists(assists: AssistLog, result: TrainingResult, searched: bool) -> None:
+    """One training's uses: its env's distances, the stop at a known cost if that ended it
+    (the search's where the area was ``searched``), and the plan check on a learned plan."""
+    for name in assists.declared:
+        if name.startswith("single_robot_distance_"):
+            assists.use(name)
+    if result.stopped_at_lowest_cost:
+        assists.use("stop_at_search_optimum" if searched else "stop_at_single_robot_lower_bound")
+    if result.best is not None and "waits_dropped_by_plan_check" in assists.declared:
+        assists.use("waits_dropped_by_plan_check")
+
+
+def _stage_report(
+    started: float, env_steps: int, success: bool, details: dict[str, Any], assists: AssistLog
+) -> StageReport:
+    """Stage 3's report of one group, its assists as used up to now."""
+    details["assists"] = assists.to_dict()
+    return StageReport(STAGE, time.perf_counter() - started, env_steps, success, details)
 
 
 # What a fork takes the attempt it went on ahead of to have come to (see dcte_sb3.pipeline.ahead)

@@ -28,8 +28,9 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from dcte_sb3.envs.goal_conditioned import GoalConditionedGridEnv
 from dcte_sb3.envs.vec_env import GridDummyVecEnv
+from dcte_sb3.pipeline.assists import AssistLog, env_assists
 from dcte_sb3.pipeline.cache import input_digest
-from dcte_sb3.pipeline.individual import STAGE, IndividualPaths, learn_individual_paths
+from dcte_sb3.pipeline.individual import STAGE, IndividualPaths, learn_individual_paths, stage1_assists
 from dcte_sb3.pipeline.plan import Path, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.rl.agent import env_options, model_factory
@@ -41,7 +42,11 @@ OWN_OBSERVATION_KEYS = ("observation", "observation_kwargs", "time_feature")
 
 
 def _policy_settings(context: RunContext, model: dict[str, Any] | None, env: dict[str, Any] | None):
-    agent = context.agent.copy()
+    return _agent_settings(context.agent, model, env)
+
+
+def _agent_settings(agent, model: dict[str, Any] | None, env: dict[str, Any] | None):
+    agent = agent.copy()
     agent.model = OmegaConf.merge(agent.model, model or {})
     options = {k: v for k, v in env_options(agent).items() if k not in OWN_OBSERVATION_KEYS} | dict(env or {})
     return agent, options
@@ -110,15 +115,36 @@ def learn_shared_policy_paths(
         "own_training": sorted(robot + 1 for robot in own),
     }
     env_steps = trained_steps
+    assists = AssistLog(shared_policy_assists(context.agent, fallback=fallback, env=env, model=model))
+    for name in env_assists(options):
+        assists.use(name)
     if own and fallback:
         individual = learn_individual_paths(problem, own, context, round_name=round_name)
         paths |= individual.paths
         env_steps += individual.report.env_steps
         details["robots"] = individual.report.details["robots"]
+        for name, entry in individual.report.details["assists"].items():
+            for _ in range(entry["uses"]):
+                assists.use(name)
+    details["assists"] = assists.to_dict()
     failed = tuple(robot for robot in robots if robot not in paths)
     details["failed"] = [robot + 1 for robot in failed]
     report = StageReport(STAGE, time.perf_counter() - started, env_steps, not failed, details)
     return IndividualPaths(paths=paths, failed=failed, report=report)
+
+
+def shared_policy_assists(
+    agent, fallback: bool = True, env: dict[str, Any] | None = None, model: dict[str, Any] | None = None, **_settings
+) -> tuple[str, ...]:
+    """The shared policy's env assists, and stage 1's for the robots that fall back to it."""
+    _, options = _agent_settings(agent, model, env)
+    names = list(env_assists(options))
+    if fallback:
+        names += [name for name in stage1_assists(agent) if name not in names]
+    return tuple(names)
+
+
+learn_shared_policy_paths.declared_assists = shared_policy_assists  # type: ignore[attr-defined]
 
 
 def _train_policy(problem, agent, options, timesteps, seed, context: RunContext, name: str) -> BaseAlgorithm:

@@ -18,14 +18,18 @@ VARIANT_PREFIXES = ("pipeline.", "agent.")
 
 
 def _default_choices(config_file) -> dict[str, str]:
+    """The group choices of a config file's defaults list, with those of a sibling config it
+    extends (``- dcte`` in ``dcte_unassisted.yaml``) beneath its own."""
     if not config_file.is_file():
         return {}
     defaults = OmegaConf.to_container(OmegaConf.load(config_file)).get("defaults") or []
-    choices = {}
+    choices: dict[str, str] = {}
     for entry in defaults:
         if isinstance(entry, dict):
             for group, option in entry.items():
                 choices[str(group).removeprefix("override ")] = str(option)
+        elif entry != "_self_":
+            choices = _default_choices(config_file.parent / f"{entry}.yaml") | choices
     return choices
 
 

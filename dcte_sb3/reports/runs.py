@@ -9,6 +9,7 @@ can say when runs are missing altogether.
 
 from __future__ import annotations
 
+import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -208,3 +209,37 @@ def launched_jobs(multirun_yaml: Path) -> int | None:
         return len(BasicSweeper.split_arguments(overrides, None)[0])
     except (HydraException, OSError, ValueError, AttributeError, KeyError):
         return None
+
+
+def read_runs_csv(path: Path) -> list[RunRecord]:
+    """The runs of a ``runs.csv`` that ``dcte-report`` wrote, as records the tables take: a
+    committed CSV gives back the tables made from its runs (``benchmarks/results_tables.py``)."""
+
+    def number(value: str, kind=float):
+        return None if value in ("", "None") else kind(value)
+
+    try:
+        with Path(path).open(newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        return [
+            RunRecord(
+                directory=Path(row["run_dir"]),
+                scenario=row["scenario"],
+                map=row["map"],
+                robots=number(row["robots"], int),
+                pipeline=row["pipeline"],
+                executor=row["executor"],
+                seed=number(row["seed"], int),
+                status=row["status"],
+                sum_of_costs=number(row["sum_of_costs"], int),
+                optimal_sum_of_costs=number(row["optimal_sum_of_costs"], int),
+                lower_bound=number(row["lower_bound"], int),
+                wall_time_s=number(row["wall_time_s"]),
+                env_steps=int(row["env_steps"]),
+                time_limit_s=number(row.get("time_limit_s", "")),
+                peak_memory_mb=number(row["peak_memory_mb"]),
+            )
+            for row in rows
+        ]
+    except (OSError, KeyError, ValueError) as error:
+        raise ReportInputError(f"{path}: not a runs.csv of dcte-report ({error.__class__.__name__}: {error})") from None

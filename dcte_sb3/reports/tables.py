@@ -29,6 +29,7 @@ RUN_COLUMNS = (
     "peak_memory_mb",
     "status",
     "run_dir",
+    "time_limit_s",
 )
 
 
@@ -92,20 +93,23 @@ def summarise(runs: list[RunRecord], by: str = "scenario") -> list[dict]:
     rows.sort(key=sort_key)
     cells = {(row["section"], row["robots"], row["executor"], row["pipeline"]): row for row in rows}
     for row in rows:
-        joint = cells.get((row["section"], row["robots"], row["executor"], "joint_dqn"))
+        twin = JOINT_DQN_TWINS.get(row["pipeline"])
+        joint = None if twin is None else cells.get((row["section"], row["robots"], row["executor"], twin))
         speedup = None
         # failures count at their time, as long as DCTE solved something at all; a joint DQN
         # that only refused (too many joint actions) has no time to compare
         joint_time = None if joint is None else joint["wall_time_median_s"]
-        if (
-            row["pipeline"] == "dcte"
-            and joint_time is not None
-            and row["success_rate"] > 0
-            and row["wall_time_median_s"]
-        ):
+        if joint_time is not None and row["success_rate"] > 0 and row["wall_time_median_s"]:
             speedup = joint_time / row["wall_time_median_s"]
         row["joint_dqn_over_dcte_wall_time"] = speedup
     return rows
+
+
+#: The joint DQN run each DCTE label is timed against: the one under the same stop rule. DCTE with
+#: the joint search stops its trainings at the search's optimum, as ``joint_dqn+search`` stops at
+#: CBS's; unassisted DCTE and plain ``joint_dqn`` stop on a plateau or their budget. A ``dcte``
+#: label from before assists were recorded says neither, and gets no speed-up.
+JOINT_DQN_TWINS = {"dcte+search": "joint_dqn+search", "dcte_unassisted": "joint_dqn"}
 
 
 def _fmt(value, digits: int = 2) -> str:
@@ -177,6 +181,7 @@ def run_rows(runs: list[RunRecord], relative_to: Path | None = None) -> list[dic
                 "peak_memory_mb": run.peak_memory_mb,
                 "status": run.status,
                 "run_dir": str(directory),
+                "time_limit_s": run.time_limit_s,
             }
         )
     return rows

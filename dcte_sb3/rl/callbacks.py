@@ -154,6 +154,8 @@ class GreedyPathCallback(BaseCallback):
         self.give_up_after = give_up_after
         self.refine = refine
         self.gave_up = False
+        #: the training ended because a plan reached ``lowest_cost``, not on its patience
+        self.stopped_at_lowest_cost = False
         self.best: GreedyRollout | None = None
         self.first_success_step: int | None = None
         self.checks_without_improvement = 0
@@ -184,6 +186,7 @@ class GreedyPathCallback(BaseCallback):
             and self.best is not None
             and (optimal or self.checks_without_improvement >= self.patience)
         )
+        self.stopped_at_lowest_cost = stop and optimal
         if stop and self.verbose:
             best = self.best
             print(f"early stop at {self.num_timesteps} steps: greedy plan of {best.steps} steps, cost {best.cost}")

@@ -37,7 +37,7 @@ class PrioritizedOffPolicy:
         run cold between torch's gradient steps, so their number, not their size, is what PER
         costs. The default 4 is one ``train`` call of the tuned preset's stage 1 (4 gradient
         steps per 32 new transitions) and two of its stage 3 (8). Measured
-        (benchmarks/README.md): PER's throughput cost against DQN 6.9 % with 4 or more, 24.3 %
+        (benchmarks/notes/2026-12-24-experiment-log.md): PER's throughput cost against DQN 6.9 % with 4 or more, 24.3 %
         with 1; paper3's 20 DCTE runs 19 of 20 at the optimum with 1 and with 4, 16 with 8.
     """
 

@@ -18,7 +18,8 @@ from dcte_sb3.rl.callbacks import GreedyPathCallback, GreedyRollout, StopAtDeadl
 @dataclass(frozen=True)
 class TrainingResult:
     """``best`` is the shortest successful greedy rollout seen, or ``None``; ``gave_up`` says
-    that training stopped at ``give_up_after`` without one."""
+    that training stopped at ``give_up_after`` without one, ``stopped_at_lowest_cost`` that it
+    stopped because a plan reached ``lowest_cost``."""
 
     model: BaseAlgorithm
     best: GreedyRollout | None
@@ -26,6 +27,7 @@ class TrainingResult:
     first_success_step: int | None
     wall_time_s: float
     gave_up: bool = False
+    stopped_at_lowest_cost: bool = False
 
 
 def train_on_grid(
@@ -89,4 +91,5 @@ def train_on_grid(
         first_success_step=greedy.first_success_step,
         wall_time_s=time.perf_counter() - start,
         gave_up=greedy.gave_up,
+        stopped_at_lowest_cost=greedy.stopped_at_lowest_cost,
     )

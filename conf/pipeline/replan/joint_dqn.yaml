@@ -74,6 +74,9 @@ reroute_steps_per_partner: 4
 # seeds) the median attempt took 2,000 env steps against 5,600, and 38 of 40 ended at the
 # area's lowest cost against 18 (benchmarks/).
 drop_needless_waits: true
+# Stop a training at once when its greedy plan costs the area's known lowest: the search's, or
+# without it the sum of the robots' own shortest paths (false: on its patience or budget only).
+stop_at_known_cost: true
 # Early-stopping patience (checks without a better plan) of a training on an area whose lowest
 # cost the search found: it stops at once on a plan that cheap, so this only lets plans above
 # the lowest go on learning. paper3 seed 7 (2 above the optimum with the agent's 2) reached it.
