@@ -24,7 +24,11 @@ def process_tree(root: int) -> list[int]:
     while pending:
         pid = pending.pop()
         found.append(pid)
-        for task in (PROC / str(pid) / "task").glob("*/children"):
+        try:
+            tasks = list((PROC / str(pid) / "task").glob("*/children"))
+        except OSError:  # the process ended between its parent's list and this one
+            continue
+        for task in tasks:
             try:
                 pending += [int(child) for child in task.read_text().split()]
             except OSError:  # the process or thread ended meanwhile

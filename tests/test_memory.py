@@ -68,3 +68,42 @@ def test_the_sampler_keeps_a_peak_that_is_gone_when_it_stops():
 def test_interval_must_be_positive():
     with pytest.raises(ValueError, match="interval_s must be positive"):
         PeakMemory(interval_s=0)
+
+
+class VanishingProc:
+    """``/proc`` where process 2 is listed as process 1's child but has ended before its own
+    ``task`` directory is read, as a worker that exits between two reads."""
+
+    def __init__(self, real):
+        self.real = real
+
+    def __truediv__(self, pid):
+        return VanishingProcess(pid)
+
+
+class VanishingProcess:
+    def __init__(self, pid):
+        self.pid = pid
+
+    def __truediv__(self, name):
+        return self
+
+    def glob(self, pattern):
+        if self.pid == "2":
+            raise FileNotFoundError(f"/proc/{self.pid}/task")
+        return [ChildrenFile("2")]
+
+
+class ChildrenFile:
+    def __init__(self, text):
+        self.text = text
+
+    def read_text(self):
+        return self.text
+
+
+def test_a_child_that_ends_while_the_tree_is_read_is_no_crash(monkeypatch):
+    import dcte_sb3.memory as memory
+
+    monkeypatch.setattr(memory, "PROC", VanishingProc(memory.PROC))
+    assert process_tree(1) == [1, 2]
