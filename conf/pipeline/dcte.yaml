@@ -1,5 +1,7 @@
-# The DCTE strategy. Swap a stage from the command line, e.g.
+# The DCTE strategy, with stage 3's joint search at solve time (labelled dcte+search; without it:
+# pipeline=dcte_unassisted). Swap a stage from the command line, e.g.
 #   dcte-run pipeline/plan_individually=astar pipeline/replan=prioritized
+# The measurements behind the defaults: benchmarks/notes/2026-12-24-experiment-log.md.
 defaults:
   - plan_individually: per_dqn
   - replan: joint_dqn
@@ -7,13 +9,10 @@ defaults:
 _target_: dcte_sb3.pipeline.dcte.DCTEPipeline
 name: dcte
 # Rounds of conflict detection -> joint replanning -> splicing. A run that needs more fails; one
-# that needs fewer is the same with any bound. At 20, maze-32-32-2 at 32 robots ran out of rounds
-# at 139 to 178 s of its 180 (pairs that come back round after round); with 30 seed 1's even-4
-# solved in 23 rounds (benchmarks/).
+# that needs fewer is the same with any bound.
 max_rounds: 30
 # Robots replanned jointly at most: each round splits a cluster into disjoint groups of this
-# size from its conflicts in time order, replanned side by side. Pairs learn reliably where
-# four robots (625 joint actions) did not (benchmarks/); dense clusters then need rounds.
+# size from its conflicts in time order, replanned side by side (5**max_robots joint actions).
 max_robots: 2
 max_event_replans: 5   # times new obstacles may send the robots back to stage 1
 # A round's groups replan in batches of this many, side by side; each batch's plans are spliced
