@@ -125,6 +125,13 @@ def test_the_joint_dqn_declares_its_stop_at_the_optimum_only_when_asked():
     assert "stop_at_search_optimum" in at_optimum.declared_assists(tuned())["joint_dqn"]
     paper = load_group_config("agent", "paper")  # trains its whole budget: no stop to declare
     assert "stop_at_search_optimum" not in at_optimum.declared_assists(paper)["joint_dqn"]
+    # search-assisted DCTE's stop rule: the longer patience for plans above the optimum, declared
+    assert "patience_from_search" in at_optimum.declared_assists(tuned())["joint_dqn"]
+    assert "patience_from_search" not in plain.declared_assists(tuned())["joint_dqn"]
+    short = JointDQNPipeline(stop_at_optimum=True, patience_above_optimum=None)
+    assert "patience_from_search" not in short.declared_assists(tuned())["joint_dqn"]
+    with pytest.raises(ValueError, match="patience_above_optimum must be at least 0"):
+        JointDQNPipeline(patience_above_optimum=-1)
 
 
 def one_robot_rollout(cost: int) -> GreedyRollout:

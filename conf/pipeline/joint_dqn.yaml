@@ -10,3 +10,6 @@ max_event_replans: 5
 # of search-assisted DCTE, for a like-for-like pair where the whole problem's search is feasible.
 stop_at_optimum: false
 optimum_time_limit_s: 10   # CBS's time for that optimum; a problem it does not solve is refused
+# with stop_at_optimum, the patience (checks without a better plan) for plans above the optimum,
+# as stage 3's patience_above_lowest (null: the agent's patience)
+patience_above_optimum: 4

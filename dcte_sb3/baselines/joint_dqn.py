@@ -5,8 +5,9 @@ from every start to every goal in one :class:`JointActionGridEnv` (5**n joint ac
 budget grows with the number of robots: ``timesteps_per_robot * n``. Its training stops on its
 patience or budget; with ``stop_at_optimum`` also at once when its greedy plan costs the whole
 problem's optimum, found by Conflict-Based Search before it trains (an assist,
-``stop_at_search_optimum``: the same stop rule as search-assisted DCTE's, for a like-for-like
-comparison where the whole problem's search is feasible).
+``stop_at_search_optimum``), and its patience is then ``patience_above_optimum``
+(``patience_from_search``): the stop rule of search-assisted DCTE's stage 3, for a like-for-like
+comparison where the whole problem's search is feasible.
 """
 
 from __future__ import annotations
@@ -31,20 +32,30 @@ class JointDQNPipeline(Pipeline):
         input, pointing to DCTE, which only ever trains joint actions for a collision area.
     :param stop_at_optimum: stop the training once its greedy plan costs the optimum that CBS
         finds within ``optimum_time_limit_s`` before training; a problem whose optimum CBS does
-        not find in that time is refused."""
+        not find in that time is refused.
+    :param patience_above_optimum: with ``stop_at_optimum``, the early-stopping patience (checks
+        without a better plan) for plans above the optimum, as stage 3's ``patience_above_lowest``
+        (``None``: the agent's patience)."""
 
     timesteps_per_robot: int = 30_000
     max_joint_actions: int = 5**5
     max_event_replans: int = 5
     stop_at_optimum: bool = False
     optimum_time_limit_s: float = 10.0
+    patience_above_optimum: int | None = 4
     name: str = "joint_dqn"
+
+    def __post_init__(self) -> None:
+        if self.patience_above_optimum is not None and self.patience_above_optimum < 0:
+            raise ValueError(f"patience_above_optimum must be at least 0 or null, got {self.patience_above_optimum}")
 
     def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
         joint, options = joint_agent(agent)
         names = env_assists(options)
         if self.stop_at_optimum and joint.early_stopping.patience is not None:
             names += ("stop_at_search_optimum",)
+            if self.patience_above_optimum is not None:
+                names += ("patience_from_search",)
         return {"joint_dqn": names}
 
     def _optimum(self, problem, assists: AssistLog) -> int | None:
@@ -74,6 +85,10 @@ class JointDQNPipeline(Pipeline):
         optimum = self._optimum(problem, assists)
         budget = self.timesteps_per_robot * n
         early = agent.early_stopping
+        patience = early.patience
+        if optimum is not None and "patience_from_search" in assists.declared:
+            patience = max(int(patience), int(self.patience_above_optimum))
+            assists.use("patience_from_search")
         result = train_on_grid(
             lambda: JointActionGridEnv(problem.grid, problem.starts, problem.goals, **options),
             model_factory(agent),
@@ -81,7 +96,7 @@ class JointDQNPipeline(Pipeline):
             n_envs=int(agent.n_envs),
             seed=robot_seed(context.seed, 10_000),
             check_freq=int(early.check_freq),
-            patience=early.patience,
+            patience=patience,
             tensorboard_log=context.tensorboard_dir,
             tb_log_name=f"{round_name.removesuffix('stage1')}joint_dqn",
             progress_bar=context.progress_bar,
