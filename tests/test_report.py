@@ -14,7 +14,7 @@ import yaml
 
 from dcte_sb3.cli.report import main as report_main
 from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE
-from dcte_sb3.reports.runs import launched_jobs, load_runs
+from dcte_sb3.reports.runs import launched_jobs, load_runs, read_runs_csv
 from dcte_sb3.reports.tables import RUN_COLUMNS, markdown, summarise
 
 
@@ -158,6 +158,7 @@ def test_a_ladder_gets_runs_csv_both_figures_and_a_page_that_parses(tmp_path):
                 fake_result(
                     sweep / f"{map_name}_{n}_{seed}", "cbs", seed, n < 16, 28, 0.1 * n, 0, robots=n,
                     map=map_name, scenario=f"{map_name}-even-{seed + 1}", time_limit_s=60, timed_out=n == 16,
+                    failure="CBS reached the time limit, 60 s" if n == 16 else None,
                 )  # fmt: skip
     out = tmp_path / "report"
     assert report_main([str(sweep), "--out", str(out), "--by", "robots"]) == 0
@@ -166,6 +167,10 @@ def test_a_ladder_gets_runs_csv_both_figures_and_a_page_that_parses(tmp_path):
     assert tuple(rows[0]) == RUN_COLUMNS
     assert len(rows) == len(list(sweep.rglob("result.json"))) == 12
     assert {row["timed_out"] for row in rows if row["robots"] == "16"} == {"True"}
+    assert {row["failure"] for row in rows} == {"CBS reached the time limit, 60 s", ""}
+    again = read_runs_csv(out / "runs.csv")  # and the CSV gives back the runs and their tables
+    assert [run.failure for run in again] == [row["failure"] or None for row in rows]
+    assert markdown(summarise(again, by="robots")) == markdown(summarise(load_runs([sweep]).runs, by="robots"))
     for figure in ("success_rate.png", "runtime.png", "report.png"):
         assert (out / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

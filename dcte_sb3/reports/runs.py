@@ -53,6 +53,8 @@ class RunRecord:
     contacts: int | None = None
     #: the run's processes together (``dcte_sb3.memory``); ``None`` for runs that did not measure it
     peak_memory_mb: float | None = None
+    #: the run's own sentence for why it did not solve (``result.json``'s ``failure``)
+    failure: str | None = None
 
     @property
     def success(self) -> bool:
@@ -143,6 +145,7 @@ def read_result(path: Path) -> RunRecord:
         env_steps=int(data["env_steps"]),
         time_limit_s=data.get("time_limit_s"),
         peak_memory_mb=data.get("peak_memory_mb"),
+        failure=data.get("failure") or None,
         **_execution(data.get("stages")),
     )
 
@@ -238,6 +241,7 @@ def read_runs_csv(path: Path) -> list[RunRecord]:
                 env_steps=int(row["env_steps"]),
                 time_limit_s=number(row.get("time_limit_s", "")),
                 peak_memory_mb=number(row["peak_memory_mb"]),
+                failure=row.get("failure") or None,
             )
             for row in rows
         ]

@@ -30,6 +30,7 @@ RUN_COLUMNS = (
     "status",
     "run_dir",
     "time_limit_s",
+    "failure",
 )
 
 
@@ -182,6 +183,7 @@ def run_rows(runs: list[RunRecord], relative_to: Path | None = None) -> list[dic
                 "status": run.status,
                 "run_dir": str(directory),
                 "time_limit_s": run.time_limit_s,
+                "failure": run.failure,
             }
         )
     return rows
