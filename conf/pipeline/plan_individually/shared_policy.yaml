@@ -4,7 +4,7 @@
 #   dcte-run pipeline/plan_individually=shared_policy
 _target_: dcte_sb3.pipeline.shared_policy.learn_shared_policy_paths
 _partial_: true
-timesteps: 300000          # on room-32-32-4: 65 of 100 random goals reached (benchmarks/)
+timesteps: 300000          # the policy's training budget (env steps over all its random tasks)
 cache_dir: runs/shared_policies
 policy_seed: 0             # the policy's own seed: runs with any seed share it
 fallback: true             # robots the policy fails train on their own
@@ -13,7 +13,7 @@ env:
   window_radius: 2
 model:                     # over the agent's model
   policy: MultiInputPolicy
-  gamma: 0.9                 # the values its 65 of 100 goals were measured with
+  gamma: 0.9
   exploration_fraction: 0.3
   buffer_size: 100000
   batch_size: 64
