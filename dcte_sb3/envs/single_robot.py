@@ -26,7 +26,7 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
     robot is hit: when a space-time reservation takes the cell the robot stands in (its move
     undone, or a stop), a collision that staying in place cannot undo. Without it the episode
     goes on from a state no plan may pass through, and on stage 3's windows the learner's best
-    return then came from plans that were run into (benchmarks/).
+    return then came from plans that were run into (benchmarks/notes/).
 :param park_at_goal: a robot that reaches its goal stays there (default, the paper). With
     ``False`` it may leave again, to let another pass: leaving costs back its goal reward, and
     the episode ends when every robot stands on its goal at once (for joint replanning, where a
@@ -45,7 +45,7 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
     and for several robots the undiscounted shaped return differs from the paper's by the
     constant ``-Phi(s0)``. The exact form keeps DQN's action gaps as small as in the sparse task
     (about ``gamma**d * (1 - gamma**2)`` at distance d); the default makes them about 2, which is
-    why the tuned preset uses it (see ``benchmarks/``).
+    why the tuned preset uses it (see ``benchmarks/notes/``).
 :param shaping_gamma: the discount used in F: the agent's gamma for exact invariance, or 1.
 :param goal_reward, move_reward, collision_reward, return_to_start_reward: the paper's +1, 0,
     -1, -1, for ablations.

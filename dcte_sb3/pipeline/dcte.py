@@ -62,7 +62,7 @@ class DCTEPipeline(Pipeline):
         them like any confirmed path (``None``: all of a round's groups at once). Groups that
         replan side by side know nothing of each other's new paths, and on maze-32-32-2 at 32
         robots two thirds of a round's groups were robots that two groups of the round before
-        had replanned (benchmarks/). The batches, not the workers, decide what each group sees,
+        had replanned (benchmarks/notes/). The batches, not the workers, decide what each group sees,
         so a run's result does not depend on ``n_jobs``.
     """
 
@@ -255,7 +255,7 @@ def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
     robot alternated between two plans from round 10 to the last. And a pair that leaves out a
     partner no other group replans meets it again: on maze-32-32-2 and room-32-32-4 at 32
     robots three robots took turns, one pair a round, each ignoring the third, until
-    ``max_rounds`` (benchmarks/). Held to that partner's path, where the plan is no longer for
+    ``max_rounds`` (benchmarks/notes/). Held to that partner's path, where the plan is no longer for
     it, the pair leaves the third no conflict to come back with."""
     if getattr(replan, "func", replan) is not replan_jointly:
         return replan

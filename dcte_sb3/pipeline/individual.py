@@ -74,7 +74,7 @@ def single_robot_envs(
 
     On a long path the greedy rollout otherwise reaches the far cells only once the near ones are
     learned (about one cell per target update, benchmarks/notes/2026-12-24-experiment-log.md); with 0.9 stage 1 took a
-    third to a half of the env steps on maze-32-32-2 (benchmarks/).
+    third to a half of the env steps on maze-32-32-2 (benchmarks/notes/).
     """
     options = env_options(agent)
     exploring = exploring_starts(agent)

@@ -278,7 +278,7 @@ def check_joint_settings(
         # stepping aside and back again would pay, a loop the learner could run for ever
         raise ValueError(f"rested_return_reward must be at most 0 or null, got {rested_return_reward}")
     if isinstance(reroute_more_partners, bool) or (reroute_more_partners is not None and reroute_more_partners < 0):
-        # a count since a yes/no kept too few or too many ways (benchmarks/)
+        # a count since a yes/no kept too few or too many ways (benchmarks/notes/)
         raise ValueError(
             f"reroute_more_partners must be a number of robots (0: none, null: any), got {reroute_more_partners!r}"
         )
@@ -346,35 +346,32 @@ def replan_jointly(
 ) -> Replan:
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
+    What each knob means; the measurements behind the defaults are in
+    ``benchmarks/notes/2026-12-24-experiment-log.md``. Knobs marked [search] need
+    ``search_areas`` (:func:`check_joint_settings` refuses them without it).
+
     :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
     :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
     :param max_attempts: joint trainings that learn no plan before the group splits
         (``alone_attempts``) or, with none, is reported as failed; 0 with ``alone_attempts``:
         only robots alone.
-    :param max_areas: areas tried before the cluster is reported as failed: an area the search
-        proves to hold no joint plan (or without a joint env, e.g. two robots start on one cell) is
-        left untrained for the next larger one, and is no attempt. In a one-cell corridor a
-        robot may have to step out of the way further than the first areas reach (benchmarks/).
-    :param seeds_per_area: attempts, each with its own seed, on one area before it grows (a
-        larger area is a harder learning problem, but one too small may hold no joint plan).
-        With 2, at 32 robots on maze-32-32-2 (6 seeds x 5 runs) 27 runs solved against 25
-        with 1, and no seed solved fewer (benchmarks/).
-    :param alone_attempts: trainings of one robot alone once the joint ones are spent
+    :param max_areas: areas tried before the cluster is reported as failed. An area the search
+        proves to hold no joint plan (or without a joint env, e.g. two robots start on one cell)
+        is left untrained for the next larger one, and is no attempt.
+    :param seeds_per_area: attempts, each with its own seed, on one area before it grows.
+    :param alone_attempts: [search] trainings of one robot alone once the joint ones are spent
         (``max_attempts`` that learned nothing, or ``max_areas`` tried): over the areas again
         from the first, the robot whose plan alone the search finds cheapest for the window
         trains alone in the area (the joint env of one robot: 5 actions), the group's other
         robots held to their current paths like confirmed ones (:func:`_alone_in_area`; the
-        attempt record's ``alone``); an area where no robot has a plan alone is left untrained.
-        The others keep their paths, so the group's own conflict is settled and any of theirs
-        with other robots is the next round's (0: never alone).
-    :param alone_first: a group's first training goes to one robot alone (as above) where the
-        area search finds its window plan as cheap as the group's cheapest joint plan and in at
-        most ``alone_first_max_steps`` steps, and to the group otherwise. It is none of
-        ``max_attempts``: if it learns nothing, the group trains on the same area next.
+        attempt record's ``alone``); an area where no robot has a plan alone is left untrained
+        (0: never alone).
+    :param alone_first: [search] a group's first training goes to one robot alone (as above)
+        where the search finds its window plan as cheap as the group's cheapest joint plan and in
+        at most ``alone_first_max_steps`` steps. It is none of ``max_attempts``: if it learns
+        nothing, the group trains on the same area next.
     :param alone_first_max_steps: the most steps of the robot alone's plan for ``alone_first``
-        (``None``: any). Alone first solved 372 of 374 windows with plans of up to 7 steps and
-        20 of 26 longer ones in the MovingAI ladders, where a failed training costs a give-up
-        (benchmarks/).
+        (``None``: any).
     :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
     :param safety_margin: cells around confirmed paths that also count as obstacles (static).
     :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
@@ -383,94 +380,62 @@ def replan_jointly(
     :param max_conflict_steps: a window takes the group's conflicts up to this many steps after
         its first; the later ones are left to the next round (``None``: all; see
         :func:`collision_area`).
-    :param search_areas: search each area's joint states before training on it: an area the
-        search proves to hold no joint plan is a failed attempt without training, and a training
-        stops once its greedy plan is as cheap as the area's cheapest (``False``: train on every
-        area, and stop at the sum of the robots' shortest paths at best, as before).
-    :param reroute_around_rest: where the first area with a joint plan has none as cheap that
-        keeps the group's robots resting on their goals there (``resting_robots_stay``), first
-        train each other robot of the group alone on the whole map, from a step of its path to
-        its goal, with the goals of the robots resting by then blocked, as stage 1 trains
-        (:func:`reroute_passers`; the attempt record's ``reroute``); if every such robot learns a
-        way and together they add fewer steps to the plan than the area's cheapest plan would,
-        those ways replace the rest of their paths and the resting robots keep their goals. A
-        resting robot's step aside costs every step of its rest, while in a room map a way
-        through another door often costs a few: on room-32-32-4 the sum of costs went from 1.080
-        to 1.040 times the lower bound at 16 robots, and from 1.173 to 1.143 at 32, with no
-        more partners allowed (benchmarks/; ``False``: the area only). Needs ``search_areas``.
+    :param search_areas: search each area's joint states before training on it (the assists
+        of :data:`~dcte_sb3.pipeline.assists.JOINT_SEARCH`): an area the search proves to hold
+        no joint plan is left untrained, and the search's lowest sum of costs and fewest joint
+        steps steer the training (``False``: no joint search; ``pipeline=dcte_unassisted``).
+    :param reroute_around_rest: [search] where the first area with a joint plan has none as
+        cheap that keeps the group's robots resting on their goals there
+        (``resting_robots_stay``), first train each other robot of the group alone on the whole
+        map, from a step of its path to its goal, with the goals of the robots resting by then
+        blocked, as stage 1 trains (:func:`reroute_passers`; the attempt record's ``reroute``);
+        if every such robot learns a way and together they add fewer steps to the plan than the
+        area's cheapest plan would, those ways replace the rest of their paths and the resting
+        robots keep their goals.
     :param reroute_more_partners: how many more robots than the current paths (the group
         aside) such ways may be in conflict with and still be kept (the record's ``partners``
-        lists both; ``None``: any). Kept whatever they met, their new conflicts took more rounds
-        than 180 s held at 32 robots (0 of 5 runs solved against 4 of 5); with 0, 17 of 36 ways
-        were refused there; with 1 (the default) the sum of costs went from 1.143 to 1.120
-        times the lower bound (benchmarks/).
+        lists both; ``None``: any).
     :param reroute_steps_per_partner: one robot more than ``reroute_more_partners`` for every
-        this many steps the ways save against the area's plan (``None``: none): a way that
-        spares a resting robot a long step aside is worth a few new conflicts, which later
-        rounds settle with short windows. With 4, at 32 robots on room-32-32-4 (2 seeds x 5
-        runs) 81 of 97 ways were kept against 62 of 98, the robots' steps aside fell from 440
-        to 238 and the sum of costs from 1.113 to 1.099 times the lower bound in the median,
-        every run solved both ways (benchmarks/).
+        this many steps the ways save against the area's plan (``None``: none).
     :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
         loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
     :param stop_at_known_cost: a training stops at once when its greedy plan costs the area's
         known lowest: the search's lowest sum of costs, or without the search the sum of the
         robots' own shortest paths (``False``: on its patience or budget only, as the joint DQN
         baseline does). The assists ``stop_at_search_optimum`` and
-        ``stop_at_single_robot_lower_bound`` (:mod:`dcte_sb3.pipeline.assists`).
-    :param patience_above_lowest: the early-stopping patience (checks without a better plan) of
-        a training on an area whose lowest cost the search found, if longer than the agent's:
-        such a training stops at once on a plan that cheap, so the longer patience only goes to
-        plans above it (``None``: the agent's patience).
+        ``stop_at_single_robot_lower_bound``.
+    :param patience_above_lowest: [search] the early-stopping patience (checks without a better
+        plan) of a training on an area whose lowest cost the search found, if longer than the
+        agent's: such a training stops at once on a plan that cheap, so the longer patience only
+        goes to plans above it (``None``: the agent's patience).
     :param rested_leave_reward: the reward (``leave_goal_rewards``) of a robot that steps off
         the goal it has rested on before the window (:func:`rested_on_goal`), besides giving its
         goal reward back (0: none), in an area whose cheapest plan keeps such robots on their
         goals (``resting_robots_stay`` in the attempt record; also when the search is off or
-        undecided). Judged by the whole plan, such a step costs every step of the rest; without
-        the reward the learner, rewarded for finishing early and not per step, keeps moving the
-        resting robot aside rather than taking another robot around it.
+        undecided). Judged by the whole plan such a step costs every step of the rest, while
+        the learner is rewarded for finishing early, not per step.
     :param rested_return_reward: the reward for stepping back onto the window start
         (``return_to_start_reward`` of the joint env; the paper's -1) in the attempts that have
-        ``rested_leave_reward``; ``None``: the agent's there too. Held to its goal, the resting
-        robot leaves the others to give way, which mostly means stepping aside and back onto
-        where a robot stood when the window began. On 9 such areas (3 to 6 joint steps) of
-        MovingAI runs at 32 robots whose first attempt had given up, one attempt learned a plan in
-        4 of 27 trainings with the paper's -1 (3 at the area's lowest cost) and in 21 without it
-        (20); on 12 such areas that had been solved, 36 of 36 either way (benchmarks/).
-    :param confirm_idle_partners: hold the group to the current paths of its conflict partners
-        that no other group replans this round (``replanned``), as confirmed paths, on every
-        area where the search finds a joint plan with them in as few joint steps as without
-        them; elsewhere, and for the partners other groups replan, the partners are left out as
-        before (:func:`confirmed_obstacles`). A partner whose path stays is certain to be in
-        conflict again with a plan that ignores it, yet on MovingAI runs with 32 robots the
-        held areas gave up more often and whole runs did no better (benchmarks/), so it is
-        off by default (``False``: every partner is left out). Needs ``search_areas``.
-    :param initial_exploration_per_step: an attempt's initial exploration rate per joint step
-        of its area's shortest plan (the search's ``fewest_steps``), at most the agent's; the
-        agent's where the search is off or undecided, and where the learner is rewarded against
-        stepping off a rested goal (a detour to find). ``None``: the agent's everywhere. The
-        common short windows learned their plans while the exploration was still mostly random:
-        with 0.1 (0.4 for a 4-step plan, the agent's 1.0 from 10 steps) stage 3 took a third
-        fewer env steps on room-32-32-4 at 32 robots, the same sums of costs (benchmarks/).
-    :param unconfirm_blocker: where the search proves that no area holds a joint plan, nor a
-        plan for any robot of the group alone, with the other robots' paths confirmed, leave out
-        of them the one robot without whose path the first area holds the shortest joint plan
-        (:func:`_blocking_robot`; the record's ``unconfirmed_blocker``), and go over the areas
-        again. The group's plan is then in conflict with that robot, and a later round replans
-        the two. Only groups that would fail untrained change: on room-32-32-4 at 32 robots such
-        a pair ended a run, its way held shut by a robot resting on its goal (benchmarks/).
-        Needs ``search_areas``.
+        ``rested_leave_reward``; ``None``: the agent's there too.
+    :param confirm_idle_partners: [search] hold the group to the current paths of its conflict
+        partners that no other group replans this round (``replanned``), as confirmed paths, on
+        every area where the search finds a joint plan with them in as few joint steps as
+        without them; elsewhere, and for the partners other groups replan, the partners are left
+        out (:func:`confirmed_obstacles`; ``False``: every partner is left out).
+    :param initial_exploration_per_step: [search] an attempt's initial exploration rate per
+        joint step of its area's shortest plan (the search's ``fewest_steps``), at most the
+        agent's; the agent's where the search is undecided, and where the learner is rewarded
+        against stepping off a rested goal (a detour to find). ``None``: the agent's everywhere.
+    :param unconfirm_blocker: [search] where the search proves that no area holds a joint plan,
+        nor a plan for any robot of the group alone, with the other robots' paths confirmed,
+        leave out of them the one robot without whose path the first area holds the shortest
+        joint plan (:func:`_blocking_robot`; the record's ``unconfirmed_blocker``), and go over
+        the areas again. The group's plan is then in conflict with that robot, and a later round
+        replans the two.
     :param blocker_above_steps: with ``unconfirm_blocker``, also where the first area's shortest
         joint plan with the others' paths confirmed takes more than this many joint steps, or
         there is none, and leaving that one robot out of them gives one of at most this many: the
-        robot is left out from the first attempt on (the record's ``unconfirmed_blocker``;
-        ``None``: only where nothing trains, as above). The joint learner solved 99.7 % of the
-        trained areas whose shortest plan took at most 7 steps, 89 % at 8 or 9, half at 10 to 13
-        and none of 7 from 20 up; on room-32-32-4 at 32 robots the pairs that ended runs waited in
-        doors for a robot whose path, left out, gave a 7-step plan in the first area instead of
-        none or 21 to 30 steps in a larger one. Leaving out robots for 8- and 9-step plans as
-        well, three robots of a maze took turns leaving each other out, a pair a round, until
-        ``max_rounds`` (benchmarks/).
+        robot is left out from the first attempt on (``None``: only where nothing trains).
     :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
     :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
     :param retry_model: model arguments over ``model`` for the attempts after one whose training
@@ -1170,7 +1135,7 @@ def _hold_idle_partners(
     """The area with the ``idle`` partners' paths confirmed, if the search proves it holds a
     joint plan in ``fewest_steps`` (the area's without them); ``None`` if there are no idle
     partners, or no such plan. A longer plan is a harder learning problem: on room-32-32-4 at
-    32 robots, held to them whatever the plan's length, 35 attempts gave up against 6 (benchmarks/)."""
+    32 robots, held to them whatever the plan's length, 35 attempts gave up against 6 (benchmarks/notes/)."""
     if not idle or fewest_steps is None:
         return None
     unconfirmed = tuple(robot for robot in partners if robot not in idle)
