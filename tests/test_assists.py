@@ -12,7 +12,8 @@ from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import scenario_env
 from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE, AssistLog, merge_assists, search_tag
 from dcte_sb3.pipeline.individual import stage1_assists
-from dcte_sb3.pipeline.replan import check_joint_settings, stage3_assists
+from dcte_sb3.pipeline.replan import stage3_assists
+from dcte_sb3.pipeline.replan_settings import JointReplanSettings
 from dcte_sb3.reports.results import lower_bound
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.callbacks import GreedyRollout
@@ -92,11 +93,23 @@ def test_switching_a_stage3_assist_off_removes_its_entry(name, off):
 def test_the_unassisted_settings_leave_only_single_robot_distances():
     preset = load_group_config("pipeline", "dcte_unassisted")
     replan = {key: value for key, value in preset.replan.items() if not key.startswith("_")}
-    check_joint_settings(**replan)
+    JointReplanSettings(**replan)
     assert set(stage3_assists(tuned(), **replan)) <= set(SINGLE_ROBOT_DISTANCE)
     assert "stop_at_single_robot_lower_bound" not in stage3_assists(tuned(), **replan)
     assert set(stage1_assists(tuned(), **preset.plan_individually)) <= set(SINGLE_ROBOT_DISTANCE)
     assert "stop_at_single_robot_optimum" not in stage1_assists(tuned(), **preset.plan_individually)
+
+
+#: every stage-3 part that needs the search, switched off
+SEARCH_PARTS_OFF = {
+    "alone_attempts": 0,
+    "alone_first": False,
+    "reroute_around_rest": False,
+    "unconfirm_blocker": False,
+    "confirm_idle_partners": False,
+    "initial_exploration_per_step": None,
+    "patience_above_lowest": None,
+}
 
 
 @pytest.mark.parametrize(
@@ -113,10 +126,13 @@ def test_the_unassisted_settings_leave_only_single_robot_distances():
 )
 def test_a_part_that_needs_the_search_refuses_to_build_without_it(part):
     name, value = next(iter(part.items()))
+    assert set(SEARCH_PARTS_OFF) == set(JointReplanSettings().search_parts())
+    unassisted = {"search_areas": False} | SEARCH_PARTS_OFF
     with pytest.raises(ValueError, match=f"search_areas=false: {name}={value} need") as refused:
-        check_joint_settings(search_areas=False, **part)
+        JointReplanSettings(**unassisted | part)
     assert "pipeline=dcte_unassisted" in str(refused.value) and "\n" not in str(refused.value)
-    check_joint_settings(search_areas=True, **part)
+    JointReplanSettings(**unassisted)
+    JointReplanSettings(search_areas=True, **part)
 
 
 def test_the_joint_dqn_declares_its_stop_at_the_optimum_only_when_asked():

@@ -28,13 +28,13 @@ from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
-    check_joint_settings,
     collision_area,
     replan_jointly,
     rested_on_goal,
     window_env,
     without_needless_waits,
 )
+from dcte_sb3.pipeline.replan_settings import JointReplanSettings
 from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
@@ -174,7 +174,7 @@ def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trai
 @pytest.mark.parametrize("setting", ["max_attempts", "max_areas", "seeds_per_area"])
 def test_stage3_refuses_fewer_than_one_attempt_area_or_seed(setting):
     with pytest.raises(ValueError, match=f"{setting} must be at least 1, got 0"):
-        check_joint_settings(**{setting: 0})
+        JointReplanSettings(**{setting: 0, "alone_attempts": 0})
 
 
 def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
@@ -404,34 +404,34 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
 
 def test_a_negative_patience_above_the_lowest_cost_is_refused():
     with pytest.raises(ValueError, match="patience_above_lowest must be at least 0 or null, got -1"):
-        check_joint_settings(patience_above_lowest=-1)
+        JointReplanSettings(patience_above_lowest=-1)
 
 
 def test_a_negative_number_of_steps_above_which_a_blocker_is_sought_is_refused():
     with pytest.raises(ValueError, match="blocker_above_steps must be at least 0 or null, got -2"):
-        check_joint_settings(blocker_above_steps=-2)
+        JointReplanSettings(blocker_above_steps=-2)
 
 
 @pytest.mark.parametrize("count", [True, -1])
 def test_stage3_refuses_a_number_of_more_partners_that_is_no_count(count):
     with pytest.raises(ValueError, match=f"reroute_more_partners must be a number of robots .*, got {count}"):
-        check_joint_settings(reroute_more_partners=count)
+        JointReplanSettings(reroute_more_partners=count)
 
 
 @pytest.mark.parametrize("steps", [0, -3, True])
 def test_stage3_refuses_steps_per_partner_below_one(steps):
     with pytest.raises(ValueError, match=f"reroute_steps_per_partner must be .* at least 1 or null, got {steps}"):
-        check_joint_settings(reroute_steps_per_partner=steps)
+        JointReplanSettings(reroute_steps_per_partner=steps)
 
 
 def test_a_reward_for_stepping_off_a_rested_goal_is_refused():
     with pytest.raises(ValueError, match="rested_leave_reward must be at most 0, got 0.5"):
-        check_joint_settings(rested_leave_reward=0.5)
+        JointReplanSettings(rested_leave_reward=0.5)
 
 
 def test_a_reward_for_stepping_back_onto_the_window_start_is_refused():
     with pytest.raises(ValueError, match="rested_return_reward must be at most 0 or null, got 1"):
-        check_joint_settings(rested_return_reward=1)
+        JointReplanSettings(rested_return_reward=1)
 
 
 def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound(monkeypatch):
@@ -690,7 +690,7 @@ def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry
 
 def test_a_retry_model_that_is_not_a_mapping_is_refused():
     with pytest.raises(ValueError, match="retry_model must be a mapping"):
-        check_joint_settings(retry_model=16)
+        JointReplanSettings(retry_model=16)
 
 
 @pytest.mark.parametrize(
@@ -751,14 +751,14 @@ def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt(monkeypatch):
     "settings, message",
     [
         ({"alone_attempts": -1}, "alone_attempts must be at least 0, got -1"),
-        ({"max_attempts": 0}, "max_attempts must be at least 1, got 0"),
+        ({"max_attempts": 0, "alone_attempts": 0}, "max_attempts must be at least 1, got 0"),
         ({"max_attempts": -1, "alone_attempts": 1}, "max_attempts must be at least 0, got -1"),
     ],
 )
 def test_stage3_refuses_negative_alone_attempts_and_no_attempt_at_all(settings, message):
     with pytest.raises(ValueError, match=message):
-        check_joint_settings(**settings)
-    check_joint_settings(max_attempts=0, alone_attempts=1)
+        JointReplanSettings(**settings)
+    JointReplanSettings(max_attempts=0, alone_attempts=1)
 
 
 def test_the_robot_alone_learns_to_step_aside_and_the_pair_is_clear():
@@ -893,7 +893,7 @@ def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_gr
 
 def test_alone_first_max_steps_below_one_is_refused():
     with pytest.raises(ValueError, match="alone_first_max_steps must be at least 1 or null, got 0"):
-        check_joint_settings(alone_first_max_steps=0)
+        JointReplanSettings(alone_first_max_steps=0)
 
 
 # Two rooms, a wall between them with a door at (1, 1) and another at (1, 5). Robot 1 arrives on

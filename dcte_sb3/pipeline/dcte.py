@@ -42,7 +42,8 @@ from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, spl
 from dcte_sb3.pipeline.individual import IndividualPaths
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import Replan, check_joint_settings, replan_jointly
+from dcte_sb3.pipeline.replan import Replan, replan_jointly
+from dcte_sb3.pipeline.replan_settings import JointReplanSettings
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
 
 
@@ -90,7 +91,10 @@ class DCTEPipeline(Pipeline):
         for stage, callable_ in (("plan_individually", self.plan_individually), ("replan", self.replan)):
             _check_keywords(stage, callable_)
         if getattr(self.replan, "func", None) is replan_jointly:
-            check_joint_settings(**self.replan.keywords)
+            try:
+                JointReplanSettings(**self.replan.keywords)
+            except TypeError as error:  # a knob it does not have
+                raise ValueError(f"pipeline.replan: replan_jointly: {error}") from None
 
     def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
         return {

@@ -37,9 +37,9 @@ import re
 import shutil
 import time
 import zlib
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
@@ -58,6 +58,7 @@ from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.individual import learn_one_path, robot_seed
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
+from dcte_sb3.pipeline.replan_settings import DEFAULTS, ConfirmedAs, JointReplanSettings
 from dcte_sb3.pipeline.splice import revisit_cuts, splice_paths
 from dcte_sb3.pipeline.workers import spare_workers_tracked
 from dcte_sb3.rl.agent import joint_agent, model_changes, model_factory
@@ -66,7 +67,6 @@ from dcte_sb3.rl.training import TrainingResult, train_on_grid
 from dcte_sb3.world.grid import UNREACHABLE, Cell, distance_map
 
 STAGE = "joint_replanning"
-ConfirmedAs = Literal["reservations", "static", "both"]
 
 
 @dataclass(frozen=True)
@@ -227,84 +227,6 @@ def _pairs(area: CollisionArea) -> int:
     return max(1, len(area.robots) - 1)
 
 
-def check_joint_settings(
-    max_attempts: int = 1,
-    max_areas: int = 1,
-    seeds_per_area: int = 1,
-    alone_attempts: int = 0,
-    alone_first_max_steps: int | None = None,
-    give_up_steps: int | None = None,
-    max_conflict_steps: int | None = None,
-    patience_above_lowest: int | None = None,
-    rested_leave_reward: float = 0.0,
-    rested_return_reward: float | None = None,
-    reroute_more_partners: int | None = 0,
-    reroute_steps_per_partner: int | None = None,
-    blocker_above_steps: int | None = None,
-    retry_model: Any = None,
-    search_areas: bool = True,
-    alone_first: bool = False,
-    reroute_around_rest: bool = False,
-    unconfirm_blocker: bool = False,
-    confirm_idle_partners: bool = False,
-    initial_exploration_per_step: float | None = None,
-    **_other: Any,
-) -> None:
-    """Refuse settings of :func:`replan_jointly` that no attempt could run with; the pipeline
-    calls it with its stage-3 settings when it is built, so a bad value stops a run before
-    stage 1, not in a worker. Settings it does not name are not checked here."""
-    for name, value in (("max_areas", max_areas), ("seeds_per_area", seeds_per_area)):
-        if value < 1:
-            raise ValueError(f"{name} must be at least 1, got {value}")
-    if alone_attempts < 0:
-        raise ValueError(f"alone_attempts must be at least 0, got {alone_attempts}")
-    if alone_first_max_steps is not None and alone_first_max_steps < 1:
-        raise ValueError(f"alone_first_max_steps must be at least 1 or null, got {alone_first_max_steps}")
-    if max_attempts < (0 if alone_attempts else 1):
-        # with no joint training a group can still be split (alone_attempts), never less
-        raise ValueError(f"max_attempts must be at least {0 if alone_attempts else 1}, got {max_attempts}")
-    if give_up_steps is not None and give_up_steps < 1:
-        raise ValueError(f"give_up_steps must be at least 1 or null, got {give_up_steps}")
-    if max_conflict_steps is not None and max_conflict_steps < 0:
-        raise ValueError(f"max_conflict_steps must be at least 0 or null, got {max_conflict_steps}")
-    if blocker_above_steps is not None and blocker_above_steps < 0:
-        raise ValueError(f"blocker_above_steps must be at least 0 or null, got {blocker_above_steps}")
-    if patience_above_lowest is not None and patience_above_lowest < 0:
-        raise ValueError(f"patience_above_lowest must be at least 0 or null, got {patience_above_lowest}")
-    if rested_leave_reward > 0:
-        # it would pay a robot on its goal to step off it, where leaving only ever costs the plan
-        raise ValueError(f"rested_leave_reward must be at most 0, got {rested_leave_reward}")
-    if rested_return_reward is not None and rested_return_reward > 0:
-        # stepping aside and back again would pay, a loop the learner could run for ever
-        raise ValueError(f"rested_return_reward must be at most 0 or null, got {rested_return_reward}")
-    if isinstance(reroute_more_partners, bool) or (reroute_more_partners is not None and reroute_more_partners < 0):
-        # a count since a yes/no kept too few or too many ways (benchmarks/notes/)
-        raise ValueError(
-            f"reroute_more_partners must be a number of robots (0: none, null: any), got {reroute_more_partners!r}"
-        )
-    steps = reroute_steps_per_partner
-    if isinstance(steps, bool) or (steps is not None and steps < 1):
-        raise ValueError(f"reroute_steps_per_partner must be a number of steps of at least 1 or null, got {steps!r}")
-    if retry_model is not None and not isinstance(retry_model, Mapping):
-        raise ValueError(f"retry_model must be a mapping of model arguments or null, got {retry_model!r}")
-    if not search_areas:
-        needing = {
-            "alone_attempts": alone_attempts,
-            "alone_first": alone_first,
-            "reroute_around_rest": reroute_around_rest,
-            "unconfirm_blocker": unconfirm_blocker,
-            "confirm_idle_partners": confirm_idle_partners,
-            "initial_exploration_per_step": initial_exploration_per_step,
-            "patience_above_lowest": patience_above_lowest,
-        }
-        on = [f"{name}={value}" for name, value in needing.items() if value not in (None, False, 0)]
-        if on:
-            raise ValueError(
-                f"search_areas=false: {', '.join(on)} need(s) the joint search at solve time; turn them off"
-                " (0, false or null) or use pipeline=dcte_unassisted"
-            )
-
-
 @settled_in_fork
 def replan_jointly(
     problem: PlanningProblem,
@@ -313,189 +235,30 @@ def replan_jointly(
     conflicts: Sequence[Conflict],
     context: RunContext,
     *,
-    margin: int = 2,
-    growth: int = 1,
-    max_attempts: int = 3,
-    max_areas: int = 6,
-    seeds_per_area: int = 2,
-    alone_attempts: int = 1,
-    alone_first: bool = False,
-    alone_first_max_steps: int | None = 7,
-    confirmed_paths_as: ConfirmedAs = "reservations",
-    safety_margin: int = 0,
-    give_up_steps: int | None = 16000,
-    max_conflict_steps: int | None = 4,
-    search_areas: bool = True,
-    reroute_around_rest: bool = True,
-    reroute_more_partners: int | None = 1,
-    reroute_steps_per_partner: int | None = 4,
-    drop_needless_waits: bool = True,
-    stop_at_known_cost: bool = True,
-    patience_above_lowest: int | None = 4,
-    rested_leave_reward: float = -3.0,
-    rested_return_reward: float | None = 0.0,
-    confirm_idle_partners: bool = False,
-    initial_exploration_per_step: float | None = 0.1,
-    unconfirm_blocker: bool = True,
-    blocker_above_steps: int | None = 9,
-    env: dict[str, Any] | None = None,
-    model: dict[str, Any] | None = None,
-    retry_model: dict[str, Any] | None = None,
     round_name: str = "stage3",
     replanned: Collection[int] | None = None,
+    **knobs: Any,
 ) -> Replan:
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
-    What each knob means; the measurements behind the defaults are in
-    ``benchmarks/notes/2026-12-24-experiment-log.md``. Knobs marked [search] need
-    ``search_areas`` (:func:`check_joint_settings` refuses them without it).
-
-    :param margin: cells and steps the area reaches beyond the conflicts on the first attempt.
-    :param growth: added to ``margin`` after every ``seeds_per_area`` attempts.
-    :param max_attempts: joint trainings that learn no plan before the group splits
-        (``alone_attempts``) or, with none, is reported as failed; 0 with ``alone_attempts``:
-        only robots alone.
-    :param max_areas: areas tried before the cluster is reported as failed. An area the search
-        proves to hold no joint plan (or without a joint env, e.g. two robots start on one cell)
-        is left untrained for the next larger one, and is no attempt.
-    :param seeds_per_area: attempts, each with its own seed, on one area before it grows.
-    :param alone_attempts: [search] trainings of one robot alone once the joint ones are spent
-        (``max_attempts`` that learned nothing, or ``max_areas`` tried): over the areas again
-        from the first, the robot whose plan alone the search finds cheapest for the window
-        trains alone in the area (the joint env of one robot: 5 actions), the group's other
-        robots held to their current paths like confirmed ones (:func:`_alone_in_area`; the
-        attempt record's ``alone``); an area where no robot has a plan alone is left untrained
-        (0: never alone).
-    :param alone_first: [search] a group's first training goes to one robot alone (as above)
-        where the search finds its window plan as cheap as the group's cheapest joint plan and in
-        at most ``alone_first_max_steps`` steps. It is none of ``max_attempts``: if it learns
-        nothing, the group trains on the same area next.
-    :param alone_first_max_steps: the most steps of the robot alone's plan for ``alone_first``
-        (``None``: any).
-    :param confirmed_paths_as: ``reservations``, ``static`` (the paper) or ``both``.
-    :param safety_margin: cells around confirmed paths that also count as obstacles (static).
-    :param give_up_steps: an attempt that has not solved one greedy rollout after this many env
-        steps per robot beyond the first ends there and the next attempt starts (``None``: each
-        attempt trains its whole budget, which grows with the area).
-    :param max_conflict_steps: a window takes the group's conflicts up to this many steps after
-        its first; the later ones are left to the next round (``None``: all; see
-        :func:`collision_area`).
-    :param search_areas: search each area's joint states before training on it (the assists
-        of :data:`~dcte_sb3.pipeline.assists.JOINT_SEARCH`): an area the search proves to hold
-        no joint plan is left untrained, and the search's lowest sum of costs and fewest joint
-        steps steer the training (``False``: no joint search; ``pipeline=dcte_unassisted``).
-    :param reroute_around_rest: [search] where the first area with a joint plan has none as
-        cheap that keeps the group's robots resting on their goals there
-        (``resting_robots_stay``), first train each other robot of the group alone on the whole
-        map, from a step of its path to its goal, with the goals of the robots resting by then
-        blocked, as stage 1 trains (:func:`reroute_passers`; the attempt record's ``reroute``);
-        if every such robot learns a way and together they add fewer steps to the plan than the
-        area's cheapest plan would, those ways replace the rest of their paths and the resting
-        robots keep their goals.
-    :param reroute_more_partners: how many more robots than the current paths (the group
-        aside) such ways may be in conflict with and still be kept (the record's ``partners``
-        lists both; ``None``: any).
-    :param reroute_steps_per_partner: one robot more than ``reroute_more_partners`` for every
-        this many steps the ways save against the area's plan (``None``: none).
-    :param drop_needless_waits: judge and keep each solved greedy plan without the waits and
-        loops it does not need (:func:`without_needless_waits`); ``False``: as learned.
-    :param stop_at_known_cost: a training stops at once when its greedy plan costs the area's
-        known lowest: the search's lowest sum of costs, or without the search the sum of the
-        robots' own shortest paths (``False``: on its patience or budget only, as the joint DQN
-        baseline does). The assists ``stop_at_search_optimum`` and
-        ``stop_at_single_robot_lower_bound``.
-    :param patience_above_lowest: [search] the early-stopping patience (checks without a better
-        plan) of a training on an area whose lowest cost the search found, if longer than the
-        agent's: such a training stops at once on a plan that cheap, so the longer patience only
-        goes to plans above it (``None``: the agent's patience).
-    :param rested_leave_reward: the reward (``leave_goal_rewards``) of a robot that steps off
-        the goal it has rested on before the window (:func:`rested_on_goal`), besides giving its
-        goal reward back (0: none), in an area whose cheapest plan keeps such robots on their
-        goals (``resting_robots_stay`` in the attempt record; also when the search is off or
-        undecided). Judged by the whole plan such a step costs every step of the rest, while
-        the learner is rewarded for finishing early, not per step.
-    :param rested_return_reward: the reward for stepping back onto the window start
-        (``return_to_start_reward`` of the joint env; the paper's -1) in the attempts that have
-        ``rested_leave_reward``; ``None``: the agent's there too.
-    :param confirm_idle_partners: [search] hold the group to the current paths of its conflict
-        partners that no other group replans this round (``replanned``), as confirmed paths, on
-        every area where the search finds a joint plan with them in as few joint steps as
-        without them; elsewhere, and for the partners other groups replan, the partners are left
-        out (:func:`confirmed_obstacles`; ``False``: every partner is left out).
-    :param initial_exploration_per_step: [search] an attempt's initial exploration rate per
-        joint step of its area's shortest plan (the search's ``fewest_steps``), at most the
-        agent's; the agent's where the search is undecided, and where the learner is rewarded
-        against stepping off a rested goal (a detour to find). ``None``: the agent's everywhere.
-    :param unconfirm_blocker: [search] where the search proves that no area holds a joint plan,
-        nor a plan for any robot of the group alone, with the other robots' paths confirmed,
-        leave out of them the one robot without whose path the first area holds the shortest
-        joint plan (:func:`_blocking_robot`; the record's ``unconfirmed_blocker``), and go over
-        the areas again. The group's plan is then in conflict with that robot, and a later round
-        replans the two.
-    :param blocker_above_steps: with ``unconfirm_blocker``, also where the first area's shortest
-        joint plan with the others' paths confirmed takes more than this many joint steps, or
-        there is none, and leaving that one robot out of them gives one of at most this many: the
-        robot is left out from the first attempt on (``None``: only where nothing trains).
-    :param env: joint-env options over the agent's ``env`` and ``joint_env`` sections.
-    :param model: model arguments over the agent's ``model`` and ``joint_model`` sections.
-    :param retry_model: model arguments over ``model`` for the attempts after one whose training
-        learned no plan, over the agent's ``joint_retry_model`` section (both empty: the same
-        model for every attempt); the attempt record has ``retry_model`` (the model arguments
-        that differ from the first attempts') where they apply. The joint trainings of those
-        attempts also take the agent's ``joint_retry_env`` section over the env options
-        (``retry_env`` in the attempt record).
+    :param knobs: the fields of :class:`~dcte_sb3.pipeline.replan_settings.JointReplanSettings`,
+        where each is documented; a bad value is refused (``ValueError``) before anything trains.
+    :param round_name: names the round's trainings (TensorBoard runs, models, seeds).
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
-
-    The training budget of an attempt is the agent's ``joint_timesteps``, meant for a pair in a
-    5 x 5 area, times ``robots - 1`` and times the area's cells over 25 (never less than once).
     """
-    check_joint_settings(
-        max_attempts=max_attempts,
-        max_areas=max_areas,
-        seeds_per_area=seeds_per_area,
-        alone_attempts=alone_attempts,
-        alone_first_max_steps=alone_first_max_steps,
-        give_up_steps=give_up_steps,
-        max_conflict_steps=max_conflict_steps,
-        patience_above_lowest=patience_above_lowest,
-        rested_leave_reward=rested_leave_reward,
-        rested_return_reward=rested_return_reward,
-        reroute_more_partners=reroute_more_partners,
-        reroute_steps_per_partner=reroute_steps_per_partner,
-        blocker_above_steps=blocker_above_steps,
-        search_areas=search_areas,
-        alone_first=alone_first,
-        reroute_around_rest=reroute_around_rest,
-        unconfirm_blocker=unconfirm_blocker,
-        confirm_idle_partners=confirm_idle_partners,
-        initial_exploration_per_step=initial_exploration_per_step,
-    )
+    settings = JointReplanSettings(**knobs)
     start = time.perf_counter()
-    assists = AssistLog(
-        stage3_assists(
-            context.agent,
-            search_areas=search_areas,
-            stop_at_known_cost=stop_at_known_cost,
-            patience_above_lowest=patience_above_lowest,
-            initial_exploration_per_step=initial_exploration_per_step,
-            unconfirm_blocker=unconfirm_blocker,
-            alone_attempts=alone_attempts,
-            alone_first=alone_first,
-            reroute_around_rest=reroute_around_rest,
-            confirm_idle_partners=confirm_idle_partners,
-            drop_needless_waits=drop_needless_waits,
-            env=env,
-            model=model,
-        )
-    )
+    assists = AssistLog(stage3_assists(context.agent, **settings.as_keywords()))
     details: dict[str, Any] = {
         "planner": "joint_per_dqn" + search_tag(assists.declared),
         "robots": [robot + 1 for robot in cluster],
         "attempts": [],
     }
-    agent, options = joint_agent(context.agent, model, env)
-    retry_agent, retry_options = joint_agent(context.agent, model, env, retry=True, retry_model=retry_model)
+    agent, options = joint_agent(context.agent, settings.model, settings.env)
+    retry_agent, retry_options = joint_agent(
+        context.agent, settings.model, settings.env, retry=True, retry_model=settings.retry_model
+    )
     retried = model_changes(agent, retry_agent)
     retried_env = {key: value for key, value in retry_options.items() if options.get(key) != value}
     partners = conflict_partners(cluster, conflicts)
@@ -503,7 +266,7 @@ def replan_jointly(
         details["unconfirmed"] = [robot + 1 for robot in partners]
     # the partners whose paths stay this round, if they may be held to (see confirm_idle_partners)
     idle: tuple[int, ...] = ()
-    if confirm_idle_partners and search_areas and replanned is not None:
+    if settings.confirm_idle_partners and settings.search_areas and replanned is not None:
         busy = set(replanned)
         idle = tuple(robot for robot in partners if robot not in busy)
     env_steps = 0
@@ -511,23 +274,23 @@ def replan_jointly(
     # trainings so far, none of which has learned a plan (one that does ends the replanning)
     trainings = alone_trainings = 0
     alone_first_tried = False
-    reroute_tried = not (reroute_around_rest and search_areas)
+    reroute_tried = not (settings.reroute_around_rest and settings.search_areas)
     area_index = seeds_on_area = 0
     splitting = False
-    blocker_sought = not (unconfirm_blocker and search_areas)
-    seek_blocker_first = not blocker_sought and blocker_above_steps is not None
+    blocker_sought = not (settings.unconfirm_blocker and settings.search_areas)
+    seek_blocker_first = not blocker_sought and settings.blocker_above_steps is not None
     # the first area's blocking robot, once searched for: the same answer for the fallback below
     first_area_blocker: tuple[int, int] | None = None
     first_area_searched = False
     while True:
         spent = False
-        if not splitting and (trainings >= max_attempts or area_index >= max_areas):
-            if alone_attempts and len(cluster) >= 2:
+        if not splitting and (trainings >= settings.max_attempts or area_index >= settings.max_areas):
+            if settings.alone_attempts and len(cluster) >= 2:
                 # the joint trainings are spent: one robot at a time, from the first area again
                 splitting, area_index, seeds_on_area = True, 0, 0
             else:
                 spent = True
-        if splitting and (alone_trainings >= alone_attempts or area_index >= max_areas):
+        if splitting and (alone_trainings >= settings.alone_attempts or area_index >= settings.max_areas):
             spent = True
         if spent:
             # Nothing trained: the search found no plan anywhere, with the others confirmed.
@@ -537,10 +300,19 @@ def replan_jointly(
                 if first_area_searched:
                     blocker = first_area_blocker
                 else:
-                    first = collision_area(problem, plan, cluster, conflicts, margin, max_conflict_steps)
+                    first = collision_area(
+                        problem, plan, cluster, conflicts, settings.margin, settings.max_conflict_steps
+                    )
                     with assists.timed("robot_left_out_by_search"):
                         blocker = _blocking_robot(
-                            problem, plan, first, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                            problem,
+                            plan,
+                            first,
+                            options,
+                            settings.confirmed_paths_as,
+                            settings.safety_margin,
+                            partners,
+                            context.deadline,
                         )
             if blocker is None:
                 break
@@ -548,7 +320,14 @@ def replan_jointly(
             splitting, area_index, seeds_on_area = False, 0, 0
             continue
         attempt = len(details["attempts"])
-        area = collision_area(problem, plan, cluster, conflicts, margin + area_index * growth, max_conflict_steps)
+        area = collision_area(
+            problem,
+            plan,
+            cluster,
+            conflicts,
+            settings.margin + area_index * settings.growth,
+            settings.max_conflict_steps,
+        )
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
         if area.ends:
             record["ends"] = list(area.ends)
@@ -563,7 +342,15 @@ def replan_jointly(
             # the robots alone are searched instead: the joint search said its piece before
             with assists.timed("robot_alone_by_search"):
                 alone = _alone_in_area(
-                    problem, plan, area, options, confirmed_paths_as, safety_margin, partners, rested, context.deadline
+                    problem,
+                    plan,
+                    area,
+                    options,
+                    settings.confirmed_paths_as,
+                    settings.safety_margin,
+                    partners,
+                    rested,
+                    context.deadline,
                 )
             if alone is None:
                 record["result"] = (
@@ -573,26 +360,33 @@ def replan_jointly(
                 continue
         else:
             try:
-                probe = area_env(options, confirmed_paths_as, safety_margin, unconfirmed)
+                probe = area_env(options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed)
             except ValueError as error:
                 record["result"] = f"no joint env: {error}"
                 area_index, seeds_on_area = area_index + 1, 0
                 continue
             # no joint plan costs less than the sum of the robots' own shortest paths
             lowest_cost = int(probe.shortest_distances.sum())
-            if search_areas:
+            if settings.search_areas:
                 with assists.timed("joint_search_feasibility"):
                     lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
                 # a search too large to decide has no fewest_steps, and seeks no blocker
                 fewest = record.get("fewest_steps", 0)
-                if seek_blocker_first and area_index == 0 and (fewest is None or fewest > blocker_above_steps):
+                if seek_blocker_first and area_index == 0 and (fewest is None or fewest > settings.blocker_above_steps):
                     seek_blocker_first = False
                     with assists.timed("robot_left_out_by_search"):
                         blocker = _blocking_robot(
-                            problem, plan, area, options, confirmed_paths_as, safety_margin, partners, context.deadline
+                            problem,
+                            plan,
+                            area,
+                            options,
+                            settings.confirmed_paths_as,
+                            settings.safety_margin,
+                            partners,
+                            context.deadline,
                         )
                     first_area_blocker, first_area_searched = blocker, True
-                    if blocker is not None and blocker[1] <= blocker_above_steps:
+                    if blocker is not None and blocker[1] <= settings.blocker_above_steps:
                         blocker_sought = True
                         partners = _unconfirm(details, partners, blocker[0])
                         record["result"] = f"not trained: robot {blocker[0] + 1} left out of the confirmed paths"
@@ -612,8 +406,8 @@ def replan_jointly(
                     window_extra(plan, area, lowest_cost),
                     context,
                     round_name,
-                    more_partners=reroute_more_partners,
-                    steps_per_partner=reroute_steps_per_partner,
+                    more_partners=settings.reroute_more_partners,
+                    steps_per_partner=settings.reroute_steps_per_partner,
                 )
                 record["reroute"] = rerouted.record
                 env_steps += rerouted.env_steps
@@ -621,7 +415,7 @@ def replan_jointly(
                     record["result"] = "not trained: rerouted around the resting robots"
                     report = _stage_report(start, env_steps, True, details, assists)
                     return replace(rerouted.replan, report=report)
-            if alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
+            if settings.alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
                 alone_first_tried = True
                 with assists.timed("robot_alone_by_search"):
                     candidate = _alone_in_area(
@@ -629,8 +423,8 @@ def replan_jointly(
                         plan,
                         area,
                         options,
-                        confirmed_paths_as,
-                        safety_margin,
+                        settings.confirmed_paths_as,
+                        settings.safety_margin,
                         partners,
                         rested,
                         context.deadline,
@@ -638,7 +432,10 @@ def replan_jointly(
                 if (
                     candidate is not None
                     and candidate.record["window_cost"] <= record["lowest_cost"]
-                    and (alone_first_max_steps is None or candidate.record["fewest_steps"] <= alone_first_max_steps)
+                    and (
+                        settings.alone_first_max_steps is None
+                        or candidate.record["fewest_steps"] <= settings.alone_first_max_steps
+                    )
                 ):
                     alone = candidate
         first_alone = alone is not None and not splitting
@@ -648,7 +445,7 @@ def replan_jointly(
         # alone first is none of them, and the group trains on the same area after it.
         if not first_alone:
             seeds_on_area += 1
-            if seeds_on_area == seeds_per_area:
+            if seeds_on_area == settings.seeds_per_area:
                 area_index, seeds_on_area = area_index + 1, 0
         train_area = area
         fewest_steps = record.get("fewest_steps")
@@ -662,8 +459,8 @@ def replan_jointly(
             held = _hold_idle_partners(
                 area_env,
                 options,
-                confirmed_paths_as,
-                safety_margin,
+                settings.confirmed_paths_as,
+                settings.safety_margin,
                 idle,
                 partners,
                 rested,
@@ -675,75 +472,46 @@ def replan_jointly(
             if held is not None:
                 probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
                 record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
-            area_options = options
-            # Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping
-            # off is what the learner must do, and is not held against it; nor once an attempt
-            # with the reward has learned no plan at all, since a plan that steps off beats none.
-            if (
-                rested_leave_reward
-                and any(rested)
-                and record.get("resting_robots_stay") is not False
-                and not leave_reward_learned_nothing
-            ):
-                area_options = options | {"leave_goal_rewards": [rested_leave_reward if r else 0.0 for r in rested]}
-                record["leave_goal_rewards"] = area_options["leave_goal_rewards"]
-                if rested_return_reward is not None:
-                    area_options["return_to_start_reward"] = rested_return_reward
-                    record["return_to_start_reward"] = rested_return_reward
+            area_options = options | _rest_rewards(settings, rested, record, leave_reward_learned_nothing)
             if retrying and retried_env:
                 area_options = area_options | retried_env
                 record["retry_env"] = retried_env
-            make_env = functools.partial(area_env, area_options, confirmed_paths_as, safety_margin, unconfirmed)
+            make_env = functools.partial(
+                area_env, area_options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed
+            )
         attempt_agent = agent
         if retrying:
             attempt_agent = retry_agent
             if retried:
                 record["retry_model"] = retried
         make_model = model_factory(attempt_agent)
-        if initial_exploration_per_step is not None and fewest_steps and "leave_goal_rewards" not in record:
-            eps = min(float(attempt_agent.model.exploration_initial_eps), initial_exploration_per_step * fewest_steps)
-            record["exploration_initial_eps"] = round(eps, 4)
+        eps = _exploration_from_search(settings, attempt_agent, fewest_steps, record)
+        if eps is not None:
             make_model = functools.partial(make_model, exploration_initial_eps=eps)
             assists.use("exploration_from_search")
-        name = f"{round_name}_robots{'-'.join(str(r + 1) for r in train_area.robots)}_attempt{attempt + 1}"
-        early = attempt_agent.early_stopping
-        patience = early.patience
-        if patience is not None and patience_above_lowest is not None and record.get("lowest_cost") is not None:
-            patience = max(int(patience), int(patience_above_lowest))
+        patience = _patience_from_search(settings, attempt_agent.early_stopping.patience, record)
+        if patience is None:
+            patience = attempt_agent.early_stopping.patience
+        else:
             assists.use("patience_from_search")
-        # a spare worker may go on ahead, presuming that this attempt learns no plan
-        ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
-        try:
-            result = train_on_grid(
-                make_env,
-                make_model,
-                total_timesteps=joint_budget(int(attempt_agent.joint_timesteps), train_area),
-                n_envs=int(attempt_agent.n_envs),
-                # its own seed per round, cluster and attempt: a retry is a new draw
-                seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
-                check_freq=int(early.check_freq),
-                patience=patience,
-                tensorboard_log=context.tensorboard_dir,
-                tb_log_name=name,
-                progress_bar=context.progress_bar,
-                model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
-                deadline=context.deadline,
-                lowest_cost=lowest_cost if stop_at_known_cost else None,
-                give_up_after=None if give_up_steps is None else int(give_up_steps) * _pairs(train_area),
-                refine=functools.partial(_judged, probe, rested, drop_needless_waits),
-                callback=ahead,
-            )
-        except PresumedFailed as stopped:
+        training = _Training(
+            make_env=make_env,
+            make_model=make_model,
+            agent=attempt_agent,
+            area=train_area,
+            name=f"{round_name}_robots{'-'.join(str(r + 1) for r in train_area.robots)}_attempt{attempt + 1}",
+            # its own seed per round, cluster and attempt: a retry is a new draw
+            seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
+            patience=patience,
+            lowest_cost=lowest_cost if settings.stop_at_known_cost else None,
+            give_up_after=None if settings.give_up_steps is None else int(settings.give_up_steps) * _pairs(train_area),
+            refine=functools.partial(_judged, probe, rested, settings.drop_needless_waits),
+        )
+        result, fork = _train_attempt(training, context)
+        if fork is _PRESUMED:
             # this process is the fork: on as if the attempt had learned no plan
-            left_behind(stopped)
             details.setdefault("trained_ahead", []).append(attempt + 1)
-            result = _PRESUMED_FAILURE
-        except BaseException:
-            if ahead is not None and ahead.fork is not None:
-                ahead.fork.cancel()
-            raise
-        # the fork gone on ahead of this attempt, in the process that trained it
-        fork = None if ahead is None else ahead.fork
+            fork = None
         _record_training_assists(assists, result, searched=record.get("lowest_cost") is not None or alone is not None)
         env_steps += result.env_steps
         trainings += not first_alone
@@ -776,44 +544,133 @@ def replan_jointly(
     return Replan(area, None, _stage_report(start, env_steps, False, details, assists))
 
 
-def stage3_assists(
-    agent: Any,
-    *,
-    search_areas: bool = True,
-    stop_at_known_cost: bool = True,
-    patience_above_lowest: int | None = 4,
-    initial_exploration_per_step: float | None = 0.1,
-    unconfirm_blocker: bool = True,
-    alone_attempts: int = 1,
-    alone_first: bool = False,
-    reroute_around_rest: bool = True,
-    confirm_idle_partners: bool = False,
-    drop_needless_waits: bool = True,
-    env: dict[str, Any] | None = None,
-    model: dict[str, Any] | None = None,
-    **_settings: Any,
-) -> tuple[str, ...]:
+def _rest_rewards(
+    settings: JointReplanSettings, rested: tuple[int, ...], record: dict[str, Any], learned_nothing: bool
+) -> dict[str, Any]:
+    """The joint-env options that charge a robot for stepping off a goal it has rested on
+    (``rested_leave_reward``, ``rested_return_reward``), as recorded; ``{}`` where none apply.
+    Where the cheapest plan moves a resting robot anyway (a one-cell corridor), stepping off is
+    what the learner must do, and is not held against it; nor once an attempt with the reward
+    has ``learned_nothing``, since a plan that steps off beats none."""
+    if (
+        not settings.rested_leave_reward
+        or not any(rested)
+        or record.get("resting_robots_stay") is False
+        or learned_nothing
+    ):
+        return {}
+    rewards = {"leave_goal_rewards": [settings.rested_leave_reward if r else 0.0 for r in rested]}
+    if settings.rested_return_reward is not None:
+        rewards["return_to_start_reward"] = settings.rested_return_reward
+    record |= rewards
+    return rewards
+
+
+def _exploration_from_search(
+    settings: JointReplanSettings, agent: Any, fewest_steps: int | None, record: dict[str, Any]
+) -> float | None:
+    """An attempt's initial exploration rate from its area's fewest joint steps
+    (``initial_exploration_per_step``), at most the agent's, as recorded; ``None``: the agent's."""
+    if settings.initial_exploration_per_step is None or not fewest_steps or "leave_goal_rewards" in record:
+        return None
+    eps = min(float(agent.model.exploration_initial_eps), settings.initial_exploration_per_step * fewest_steps)
+    record["exploration_initial_eps"] = round(eps, 4)
+    return eps
+
+
+def _patience_from_search(settings: JointReplanSettings, patience: int | None, record: dict[str, Any]) -> int | None:
+    """An attempt's early-stopping patience where the search found the area's lowest cost (a plan
+    that cheap stops the training at once): ``patience_above_lowest`` if longer than the agent's
+    ``patience``; ``None`` where it does not apply (the agent's)."""
+    if patience is None or settings.patience_above_lowest is None or record.get("lowest_cost") is None:
+        return None
+    return max(int(patience), int(settings.patience_above_lowest))
+
+
+@dataclass(frozen=True)
+class _Training:
+    """One attempt's training, as :func:`train_on_grid` runs it."""
+
+    make_env: Callable[[], JointActionGridEnv]
+    make_model: Callable[..., Any]
+    agent: Any
+    area: CollisionArea
+    name: str
+    seed: int
+    patience: int | None
+    lowest_cost: int | None
+    give_up_after: int | None
+    refine: Callable[[GreedyRollout], GreedyRollout]
+
+
+#: the "fork" :func:`_train_attempt` gives back in a process that went on ahead of the attempt
+_PRESUMED = object()
+
+
+def _train_attempt(training: _Training, context: RunContext) -> tuple[TrainingResult, Any]:
+    """Train one attempt, a spare worker going on ahead of it if there is one (presuming that it
+    learns no plan: :mod:`dcte_sb3.pipeline.ahead`). Gives the result and the fork gone on ahead
+    (``None``: none), or, in the fork itself, a presumed failure and ``_PRESUMED``."""
+    ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
+    agent, name = training.agent, training.name
+    try:
+        result = train_on_grid(
+            training.make_env,
+            training.make_model,
+            total_timesteps=joint_budget(int(agent.joint_timesteps), training.area),
+            n_envs=int(agent.n_envs),
+            seed=training.seed,
+            check_freq=int(agent.early_stopping.check_freq),
+            patience=training.patience,
+            tensorboard_log=context.tensorboard_dir,
+            tb_log_name=name,
+            progress_bar=context.progress_bar,
+            model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+            deadline=context.deadline,
+            lowest_cost=training.lowest_cost,
+            give_up_after=training.give_up_after,
+            refine=training.refine,
+            callback=ahead,
+        )
+    except PresumedFailed as stopped:
+        left_behind(stopped)
+        return _PRESUMED_FAILURE, _PRESUMED
+    except BaseException:
+        if ahead is not None and ahead.fork is not None:
+            ahead.fork.cancel()
+        raise
+    # the fork gone on ahead of this attempt, in the process that trained it
+    return result, None if ahead is None else ahead.fork
+
+
+def stage3_assists(agent: Any, **knobs: Any) -> tuple[str, ...]:
     """What :func:`replan_jointly`'s learners are told besides their rewards with these settings
-    (:mod:`dcte_sb3.pipeline.assists`); a search-assisted one's planner is ``joint_per_dqn+search``."""
-    joint, options = joint_agent(agent, model, env)
+    (:mod:`dcte_sb3.pipeline.assists`); a search-assisted one's planner is ``joint_per_dqn+search``.
+    ``knobs`` are :class:`JointReplanSettings`' (the defaults for those not given), not checked:
+    what a refused combination would declare is still told."""
+    knob = DEFAULTS | knobs
+    joint, options = joint_agent(agent, knob["model"], knob["env"])
     names = list(env_assists(options))
-    stops = joint.early_stopping.patience is not None and stop_at_known_cost
+    stops = joint.early_stopping.patience is not None and knob["stop_at_known_cost"]
     if stops:
         # without the search, or where it is undecided, the known cost is the robots' own shortest paths
         names.append("stop_at_single_robot_lower_bound")
-    if search_areas:
+    if knob["search_areas"]:
         switched = (
             ("joint_search_feasibility", True),
             ("stop_at_search_optimum", stops),
-            ("patience_from_search", patience_above_lowest is not None and joint.early_stopping.patience is not None),
-            ("exploration_from_search", initial_exploration_per_step is not None),
-            ("robot_left_out_by_search", unconfirm_blocker),
-            ("robot_alone_by_search", bool(alone_attempts) or alone_first),
-            ("reroute_gated_by_search", reroute_around_rest),
-            ("idle_partners_by_search", confirm_idle_partners),
+            (
+                "patience_from_search",
+                knob["patience_above_lowest"] is not None and joint.early_stopping.patience is not None,
+            ),
+            ("exploration_from_search", knob["initial_exploration_per_step"] is not None),
+            ("robot_left_out_by_search", knob["unconfirm_blocker"]),
+            ("robot_alone_by_search", bool(knob["alone_attempts"]) or knob["alone_first"]),
+            ("reroute_gated_by_search", knob["reroute_around_rest"]),
+            ("idle_partners_by_search", knob["confirm_idle_partners"]),
         )
         names += [name for name, on in switched if on]
-    if drop_needless_waits:
+    if knob["drop_needless_waits"]:
         names.append("waits_dropped_by_plan_check")
     return tuple(names)
 
