@@ -15,6 +15,7 @@ from dcte_sb3.pipeline.replan import (
     Replan,
     collision_area,
     confirmed_obstacles,
+    joint_after_a_return,
     replan_jointly,
     replan_prioritized,
 )
@@ -134,7 +135,7 @@ def test_max_robots_below_two_is_refused():
         DCTEPipeline(astar_individual_paths, replan_prioritized, max_robots=1)
 
 
-def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds_idle_partners(monkeypatch):
+def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds_idle_partners():
     """A stand-in for replan_jointly that gives each group back the segments it has: every
     round's plan is the first's, and the rounds after the second train without alone_first and
     hold the group's idle partners."""
@@ -159,7 +160,7 @@ def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds
         )
         return Replan(area, segments, StageReport("joint_replanning", 0.0, 0, True, {}))
 
-    monkeypatch.setattr(dcte_module, "replan_jointly", stage3)
+    stage3.after_a_return = joint_after_a_return  # as replan_jointly's, with no monkeypatching
     # two robots head-on along one row
     scenario = make_scenario(np.zeros((3, 5), dtype=bool), [((1, 0), (1, 4)), ((1, 4), (1, 0))])
     pipeline = DCTEPipeline(astar_individual_paths, functools.partial(stage3, alone_first=True), max_rounds=4)
@@ -177,6 +178,17 @@ def test_the_rounds_after_a_return_keep_every_other_setting_and_any_other_stage_
     assert dcte_module._after_a_return(turned) is turned
     assert dcte_module._after_a_return(replan_jointly).keywords == {"confirm_idle_partners": True}
     assert dcte_module._after_a_return(replan_prioritized) is replan_prioritized
+
+
+def test_a_stage_3_that_declares_no_hooks_is_checked_by_its_signature():
+    def stage3(problem, plan, group, conflicts, context, round_name="stage3", replanned=None, margin=1):
+        raise AssertionError("not called")
+
+    with pytest.raises(ValueError, match="pipeline.replan: stage3: .*'width'"):
+        DCTEPipeline(astar_individual_paths, functools.partial(stage3, width=2))
+    with pytest.raises(ValueError, match="pipeline.replan: replan_jointly: .*'width'"):
+        DCTEPipeline(astar_individual_paths, functools.partial(replan_jointly, width=2))
+    assert dcte_module._after_a_return(functools.partial(stage3, margin=2)).keywords == {"margin": 2}
 
 
 def test_grid_executor_reports_collisions_of_a_broken_plan(paper3):

@@ -9,8 +9,9 @@
    spliced in before the next batch replans
 4. :func:`splice_paths` and :func:`remove_needless_waits`, then back to 2, for ``max_rounds``;
    a round whose plan is one of an earlier round's (``returned_to_round`` in its
-   ``path_connection`` report) turns stage 3's ``alone_first`` off and, with its area search,
-   its ``confirm_idle_partners`` on for the rounds after it (:func:`_after_a_return`)
+   ``path_connection`` report) gives the rounds after it the stage 3 its ``after_a_return``
+   makes (:func:`_after_a_return`; for ``replan_jointly``, ``alone_first`` off and, with its area
+   search, ``confirm_idle_partners`` on)
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
    stand while the others keep their remaining paths.
@@ -42,8 +43,7 @@ from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, spl
 from dcte_sb3.pipeline.individual import IndividualPaths
 from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import Replan, replan_jointly
-from dcte_sb3.pipeline.replan_settings import JointReplanSettings
+from dcte_sb3.pipeline.replan import Replan
 from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
 
 
@@ -90,11 +90,6 @@ class DCTEPipeline(Pipeline):
             )
         for stage, callable_ in (("plan_individually", self.plan_individually), ("replan", self.replan)):
             _check_keywords(stage, callable_)
-        if getattr(self.replan, "func", None) is replan_jointly:
-            try:
-                JointReplanSettings(**self.replan.keywords)
-            except TypeError as error:  # a knob it does not have
-                raise ValueError(f"pipeline.replan: replan_jointly: {error}") from None
 
     def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
         return {
@@ -240,35 +235,31 @@ class DCTEPipeline(Pipeline):
 
 def _check_keywords(stage: str, callable_: Callable) -> None:
     """Refuse a stage's settings that its function does not take (a preset's setting left over
-    after the stage was swapped, say), when the pipeline is built instead of in a worker."""
+    after the stage was swapped, say), when the pipeline is built instead of in a worker.
+
+    A function whose keywords are a settings object's (``**knobs``) says so with a
+    ``check_keywords(**keywords)`` attribute, as :func:`~dcte_sb3.pipeline.replan.replan_jointly`
+    does, which raises ``TypeError`` for a knob it does not have."""
     func = getattr(callable_, "func", None)
     if func is None:
         return
+    check = getattr(func, "check_keywords", None) or inspect.signature(func).bind_partial
     try:
-        inspect.signature(func).bind_partial(**callable_.keywords)
+        check(**callable_.keywords)
     except TypeError as error:
         raise ValueError(f"pipeline.{stage}: {getattr(func, '__name__', func)}: {error}") from None
 
 
 def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
-    """``replan`` for the rounds after one whose plan was an earlier round's: stage 3 without
-    ``alone_first`` and with ``confirm_idle_partners``; any other stage 3 as it is.
+    """``replan`` for the rounds after one whose plan was an earlier round's.
 
-    A robot alone keeps its partner's path, so two partners that cross its route at different
-    times can each be given way to in turn, round after round: on room-32-32-4 at 32 robots one
-    robot alternated between two plans from round 10 to the last. And a pair that leaves out a
-    partner no other group replans meets it again: on maze-32-32-2 and room-32-32-4 at 32
-    robots three robots took turns, one pair a round, each ignoring the third, until
-    ``max_rounds`` (benchmarks/notes/). Held to that partner's path, where the plan is no longer for
-    it, the pair leaves the third no conflict to come back with."""
-    if getattr(replan, "func", replan) is not replan_jointly:
-        return replan
-    keywords = getattr(replan, "keywords", {})
-    wanted = {"alone_first": False}
-    if keywords.get("search_areas", True):
-        wanted["confirm_idle_partners"] = True  # a search-gated part: not without the search
-    changes = {key: value for key, value in wanted.items() if keywords.get(key, False) != value}
-    return functools.partial(replan, **changes) if changes else replan
+    A stage-3 function that plays differently once the rounds go round in a circle says how with
+    an ``after_a_return(replan)`` attribute (as it declares its assists with
+    ``declared_assists``), so that the rounds name no stage 3; any other stage 3 stays as it is.
+    :func:`~dcte_sb3.pipeline.replan.replan_jointly`'s turns ``alone_first`` off and
+    ``confirm_idle_partners`` on."""
+    adapt = getattr(getattr(replan, "func", replan), "after_a_return", None)
+    return replan if adapt is None else adapt(replan)
 
 
 @dataclass(frozen=True)

@@ -675,7 +675,36 @@ def stage3_assists(agent: Any, **knobs: Any) -> tuple[str, ...]:
     return tuple(names)
 
 
+def joint_after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
+    """:func:`replan_jointly` for the rounds after one whose plan was an earlier round's (the
+    DCTE rounds call it through the ``after_a_return`` attribute): without ``alone_first``, and
+    with ``confirm_idle_partners`` where the area search is on (it needs it).
+
+    A robot alone keeps its partner's path, so two partners that cross its route at different
+    times can each be given way to in turn, round after round: on room-32-32-4 at 32 robots one
+    robot alternated between two plans from round 10 to the last. And a pair that leaves out a
+    partner no other group replans meets it again: on maze-32-32-2 and room-32-32-4 at 32
+    robots three robots took turns, one pair a round, each ignoring the third, until
+    ``max_rounds`` (benchmarks/notes/). Held to that partner's path, where the plan is no longer for
+    it, the pair leaves the third no conflict to come back with."""
+    keywords = getattr(replan, "keywords", {})
+    wanted = {"alone_first": False}
+    if keywords.get("search_areas", DEFAULTS["search_areas"]):
+        wanted["confirm_idle_partners"] = True
+    changes = {key: value for key, value in wanted.items() if keywords.get(key, DEFAULTS[key]) != value}
+    return functools.partial(replan, **changes) if changes else replan
+
+
+def check_joint_keywords(**knobs: Any) -> None:
+    """Builds the settings of a ``replan_jointly`` partial, so that a knob it does not have
+    (``TypeError``) or a bad value (``ValueError``) is refused when the pipeline is built."""
+    JointReplanSettings(**knobs)
+
+
+# What the DCTE rounds and reports ask of a stage-3 function, as attributes of it.
 replan_jointly.declared_assists = stage3_assists  # type: ignore[attr-defined]
+replan_jointly.after_a_return = joint_after_a_return  # type: ignore[attr-defined]
+replan_jointly.check_keywords = check_joint_keywords  # type: ignore[attr-defined]
 
 
 def _record_training_assists(assists: AssistLog, result: TrainingResult, searched: bool) -> None:
