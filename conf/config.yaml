@@ -10,7 +10,7 @@ defaults:
   - workers: local
   - _self_
 
-seed: 0
+seed: 0                # seeds every training, env and worker of the run: the same seed, the same plans
 n_jobs: 2              # local worker processes for stages 1 and 3 (one torch thread each)
 progress_bar: true     # SB3's progress bar for each training (stage 1 only when n_jobs is 1)
 plot: true             # write plan.png

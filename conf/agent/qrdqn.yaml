@@ -10,4 +10,4 @@ model:
   _target_: dcte_sb3.PERQRDQN
   policy: MlpPolicy              # sb3-contrib's QR-DQN policies have no cell embedding
   policy_kwargs:
-    n_quantiles: 25
+    n_quantiles: 25              # quantiles of the return distribution each Q-value is made of

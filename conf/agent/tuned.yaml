@@ -22,13 +22,13 @@ model:                           # stage 1's model
     net_arch: [64]               # paper 10: a one-hot input of rows*cols needs more units
     optimizer_kwargs: {fused: true}  # torch's fused CPU Adam: the same update in one kernel
   replay_buffer_kwargs:          # prioritized replay, Schaul et al.'s proportional defaults
-    alpha: 0.6
-    beta0: 0.4
+    alpha: 0.6                   # how much priorities count (0: uniform replay)
+    beta0: 0.4                   # importance-sampling exponent at the start, annealed to 1
 env:                             # stage 1's env
   # the robot's cell (one-hot network input, stored as one cell index per observation)
   observation: cell
   reward_shaping: true           # +1 per step closer, -1 per step away (a single-robot distance)
-  shaping_gamma: 1.0
+  shaping_gamma: 1.0             # discount of the shaping potential (1: plain distance differences)
 joint_env:                       # stage 3's joint env, over env above
   terminate_on_collision: false  # bumping robots stay in place instead of ending the episode
   time_feature: true             # reservations make the right move depend on the clock
@@ -39,20 +39,20 @@ joint_env:                       # stage 3's joint env, over env above
 joint_model:                     # stage 3's model, over model above
   policy: MlpPolicy              # the window observation is a vector, not cell indices
   gamma: 0.9                     # as the paper
-  exploration_fraction: 0.3
+  exploration_fraction: 0.3      # stage 3 anneals exploration over 30 % of an attempt's budget
   target_update_interval: 200    # as the paper
   gradient_steps: 8              # with 8 envs: one gradient step per 4 transitions
   policy_kwargs:
-    net_arch: [128]
+    net_arch: [128]              # one hidden layer of 128 units
 # over joint_model for stage 3's attempts after a training that learned no plan: twice the
 # updates per transition
 joint_retry_model:
-  gradient_steps: 16
+  gradient_steps: 16             # with 8 envs: one gradient step per 2 transitions
 n_envs: 8                        # batched envs: the per-step cost of SB3's loop is shared
 # stage 1's budget per robot: this many steps plus single_robot_timesteps_per_step per step of
 # its shortest path (paper: 16,000 for every robot)
 single_robot_timesteps: 16000
-single_robot_timesteps_per_step: 1000
+single_robot_timesteps_per_step: 1000  # more env steps per step of the robot's shortest path
 # stage 1's exploring starts: the share of training episodes that start on a random free cell no
 # farther from the goal than the robot's start (greedy rollouts always start from its start)
 single_robot_exploring_starts: 0.9

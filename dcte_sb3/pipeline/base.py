@@ -44,7 +44,11 @@ class PipelineResult:
 
 class Pipeline(ABC):
     """Plan, execute, replan after new obstacles, validate. Subclasses set ``name`` and
-    ``max_event_replans`` and implement :meth:`plan`."""
+    ``max_event_replans`` and implement :meth:`plan`.
+
+    :param name: the pipeline's label in ``result.json``, run directories and reports.
+    :param max_event_replans: times new obstacles may send the robots back to planning.
+    """
 
     name: str
     max_event_replans: int

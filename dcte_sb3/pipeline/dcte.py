@@ -237,13 +237,14 @@ def _check_keywords(stage: str, callable_: Callable) -> None:
     """Refuse a stage's settings that its function does not take (a preset's setting left over
     after the stage was swapped, say), when the pipeline is built instead of in a worker.
 
-    A function whose keywords are a settings object's (``**knobs``) says so with a
-    ``check_keywords(**keywords)`` attribute, as :func:`~dcte_sb3.pipeline.replan.replan_jointly`
-    does, which raises ``TypeError`` for a knob it does not have."""
+    A function whose keywords build a settings dataclass (``**knobs``) names it in a ``settings``
+    attribute, as :func:`~dcte_sb3.pipeline.replan.replan_jointly` does, and the settings are
+    built here: ``TypeError`` for a knob they do not have, their own ``ValueError`` for a bad
+    value."""
     func = getattr(callable_, "func", None)
     if func is None:
         return
-    check = getattr(func, "check_keywords", None) or inspect.signature(func).bind_partial
+    check = getattr(func, "settings", None) or inspect.signature(func).bind_partial
     try:
         check(**callable_.keywords)
     except TypeError as error:

@@ -47,7 +47,9 @@ class Execution:
 
 @dataclass(frozen=True)
 class GridExecutor:
-    """Steps the plan on the grid, one step for all robots at a time, and checks every move."""
+    """Steps the plan on the grid, one step for all robots at a time, and checks every move.
+
+    :param name: the executor's label in ``result.json`` and the reports."""
 
     name: str = "grid"
 

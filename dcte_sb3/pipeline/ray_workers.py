@@ -70,6 +70,7 @@ class RayWorkers:
     :param num_cpus_per_task: CPUs Ray reserves for each task (each runs one torch thread).
     :param num_cpus: CPUs of a local Ray (``None``: all); ignored when joining a cluster.
     :param max_in_flight: tasks submitted at once (``None``: all of them, and Ray queues them).
+    :param name: the workers' label in ``result.json``.
     """
 
     address: str | None = None

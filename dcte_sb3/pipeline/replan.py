@@ -695,16 +695,12 @@ def joint_after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]
     return functools.partial(replan, **changes) if changes else replan
 
 
-def check_joint_keywords(**knobs: Any) -> None:
-    """Builds the settings of a ``replan_jointly`` partial, so that a knob it does not have
-    (``TypeError``) or a bad value (``ValueError``) is refused when the pipeline is built."""
-    JointReplanSettings(**knobs)
-
-
-# What the DCTE rounds and reports ask of a stage-3 function, as attributes of it.
+# What the DCTE rounds, the reports and the configuration reference ask of a stage-3 function,
+# as attributes of it: its assists, its play after a returned plan, and the settings type its
+# keywords build (checked when the pipeline is built; documented in docs/configuration.md).
 replan_jointly.declared_assists = stage3_assists  # type: ignore[attr-defined]
 replan_jointly.after_a_return = joint_after_a_return  # type: ignore[attr-defined]
-replan_jointly.check_keywords = check_joint_keywords  # type: ignore[attr-defined]
+replan_jointly.settings = JointReplanSettings  # type: ignore[attr-defined]
 
 
 def _record_training_assists(assists: AssistLog, result: TrainingResult, searched: bool) -> None:

@@ -163,7 +163,11 @@ class LocalWorkers:
     ``train_ahead``: while a job runs and another worker has none, stage 3 may train the
     group's next attempt ahead on it, presuming that the attempt in training learns no plan
     (:mod:`dcte_sb3.pipeline.ahead`). The plans are the same either way; only the wall time
-    changes (Linux only: elsewhere it has no effect)."""
+    changes (Linux only: elsewhere it has no effect).
+
+    :param n_jobs: worker processes (the run's ``n_jobs``), each with one torch thread.
+    :param train_ahead: train stage 3's next attempt ahead on an idle worker, as above.
+    :param name: the workers' label in ``result.json``."""
 
     n_jobs: int = 1
     train_ahead: bool = True

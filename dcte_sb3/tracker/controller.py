@@ -29,6 +29,10 @@ class WaypointController:
     :param approach_gain: speed per metre of remaining distance, so the robot slows to stop on
         the cell centre instead of overshooting it.
     :param min_speed_mps: the slowest approach, so the last centimetres do not take forever.
+    :param turn_in_place_rad: heading error above which the robot turns on the spot.
+    :param lookahead_m: how far ahead on the segment the heading aims (pure pursuit).
+    :param reverse_range_m: distance to the end within which a robot with the end behind it
+        backs up.
     """
 
     speed_mps: float = 0.5

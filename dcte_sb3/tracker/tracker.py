@@ -41,6 +41,7 @@ class PybulletTracker:
     :param output_dir: where ``track.json`` (and ``track.gif``) go; ``None`` writes nothing.
     :param gif: also render the run with TinyRenderer into ``output_dir/track.gif``.
     :param gif_fps: frames per simulated second in the GIF.
+    :param name: the executor's label in ``result.json`` and the reports.
     """
 
     controller: WaypointController = field(default_factory=WaypointController)

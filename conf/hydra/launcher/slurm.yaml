@@ -6,10 +6,10 @@
 defaults:
   - submitit_slurm
 
-timeout_min: 60
-cpus_per_task: ${n_jobs}
-mem_gb: 8
-nodes: 1
-tasks_per_node: 1
-partition: null
-array_parallelism: 64
+timeout_min: 60           # a job's wall-clock limit in minutes
+cpus_per_task: ${n_jobs}  # CPUs per job: one per local worker
+mem_gb: 8                 # memory per job
+nodes: 1                  # nodes per job: a run uses one machine
+tasks_per_node: 1         # one dcte-run per job
+partition: null           # the SLURM partition (null: the cluster's default)
+array_parallelism: 64     # jobs of the sweep's array that run at once

@@ -10,14 +10,14 @@ policy_seed: 0             # the policy's own seed: runs with any seed share it
 fallback: true             # robots the policy fails train on their own
 env:
   observation: local       # cell index, goal offset and a 5 x 5 window of walls
-  window_radius: 2
+  window_radius: 2         # the window's cells on each side of the robot
 model:                     # over the agent's model
-  policy: MultiInputPolicy
-  gamma: 0.9
-  exploration_fraction: 0.3
-  buffer_size: 100000
-  batch_size: 64
-  learning_starts: 1000
-  target_update_interval: 500
+  policy: MultiInputPolicy # SB3's policy for dict observations
+  gamma: 0.9               # discount factor
+  exploration_fraction: 0.3  # share of the budget over which exploration anneals
+  buffer_size: 100000      # replay buffer size in transitions
+  batch_size: 64           # transitions per gradient step
+  learning_starts: 1000    # env steps before the first update
+  target_update_interval: 500  # env steps between target network updates
   policy_kwargs:
-    net_arch: [256, 256]
+    net_arch: [256, 256]   # two hidden layers of 256 units
