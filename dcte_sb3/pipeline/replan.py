@@ -38,7 +38,7 @@ import shutil
 import time
 import zlib
 from collections.abc import Callable, Collection, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -241,307 +241,433 @@ def replan_jointly(
 ) -> Replan:
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
+    One attempt after another: the schedule (:meth:`_Group.next_attempt`) picks the area and
+    whether the group or one robot alone trains; the area's search and the parts it gates
+    (:func:`_prepare`) may skip the area, reroute the group or pick the robot alone; the attempt
+    trains (:func:`_training`, :func:`_train_attempt`) and a learned plan ends the replanning
+    (:func:`_finish`).
+
     :param knobs: the fields of :class:`~dcte_sb3.pipeline.replan_settings.JointReplanSettings`,
         where each is documented; a bad value is refused (``ValueError``) before anything trains.
     :param round_name: names the round's trainings (TensorBoard runs, models, seeds).
     :param replanned: the robots that other groups replan this round, from the pipeline
         (``None``: not known, and no partner is held to its path).
     """
-    settings = JointReplanSettings(**knobs)
-    start = time.perf_counter()
-    assists = AssistLog(stage3_assists(context.agent, **settings.as_keywords()))
-    details: dict[str, Any] = {
-        "planner": "joint_per_dqn" + search_tag(assists.declared),
-        "robots": [robot + 1 for robot in cluster],
-        "attempts": [],
-    }
-    agent, options = joint_agent(context.agent, settings.model, settings.env)
-    retry_agent, retry_options = joint_agent(
-        context.agent, settings.model, settings.env, retry=True, retry_model=settings.retry_model
-    )
-    retried = model_changes(agent, retry_agent)
-    retried_env = {key: value for key, value in retry_options.items() if options.get(key) != value}
-    partners = conflict_partners(cluster, conflicts)
-    if partners:
-        details["unconfirmed"] = [robot + 1 for robot in partners]
-    # the partners whose paths stay this round, if they may be held to (see confirm_idle_partners)
-    idle: tuple[int, ...] = ()
-    if settings.confirm_idle_partners and settings.search_areas and replanned is not None:
-        busy = set(replanned)
-        idle = tuple(robot for robot in partners if robot not in busy)
-    env_steps = 0
-    leave_reward_learned_nothing = False
-    # trainings so far, none of which has learned a plan (one that does ends the replanning)
-    trainings = alone_trainings = 0
-    alone_first_tried = False
-    reroute_tried = not (settings.reroute_around_rest and settings.search_areas)
-    area_index = seeds_on_area = 0
-    splitting = False
-    blocker_sought = not (settings.unconfirm_blocker and settings.search_areas)
-    seek_blocker_first = not blocker_sought and settings.blocker_above_steps is not None
-    # the first area's blocking robot, once searched for: the same answer for the fallback below
-    first_area_blocker: tuple[int, int] | None = None
-    first_area_searched = False
-    while True:
-        spent = False
-        if not splitting and (trainings >= settings.max_attempts or area_index >= settings.max_areas):
-            if settings.alone_attempts and len(cluster) >= 2:
-                # the joint trainings are spent: one robot at a time, from the first area again
-                splitting, area_index, seeds_on_area = True, 0, 0
-            else:
-                spent = True
-        if splitting and (alone_trainings >= settings.alone_attempts or area_index >= settings.max_areas):
-            spent = True
-        if spent:
-            # Nothing trained: the search found no plan anywhere, with the others confirmed.
-            blocker = None
-            if not blocker_sought and trainings == alone_trainings == 0:
-                blocker_sought = True
-                if first_area_searched:
-                    blocker = first_area_blocker
-                else:
-                    first = collision_area(
-                        problem, plan, cluster, conflicts, settings.margin, settings.max_conflict_steps
-                    )
-                    with assists.timed("robot_left_out_by_search"):
-                        blocker = _blocking_robot(
-                            problem,
-                            plan,
-                            first,
-                            options,
-                            settings.confirmed_paths_as,
-                            settings.safety_margin,
-                            partners,
-                            context.deadline,
-                        )
-            if blocker is None:
-                break
-            partners = _unconfirm(details, partners, blocker[0])
-            splitting, area_index, seeds_on_area = False, 0, 0
+    group = _Group.start(problem, plan, cluster, conflicts, context, round_name, replanned, knobs)
+    while group.next_attempt():
+        attempt = group.open_attempt()
+        prepared = _prepare(group, attempt)
+        if isinstance(prepared, Replan):
+            return prepared
+        if prepared is _SKIP:
             continue
-        attempt = len(details["attempts"])
-        area = collision_area(
-            problem,
-            plan,
-            cluster,
-            conflicts,
-            settings.margin + area_index * settings.growth,
-            settings.max_conflict_steps,
+        group.count_attempt(attempt)
+        training = _training(group, attempt)
+        result, fork = _train_attempt(training, context)
+        replan = _finish(group, attempt, training, result, fork)
+        if replan is not None:
+            return replan
+    return Replan(group.last_area(), None, group.report(False))
+
+
+@dataclass
+class _Group:
+    """One group's replanning so far: its settings, the agents its attempts train, the record,
+    and where the schedule stands (the area, its seeds, whether the group has split into robots
+    alone, and which of the search's parts have had their turn)."""
+
+    problem: PlanningProblem
+    plan: Plan
+    cluster: tuple[int, ...]
+    conflicts: tuple[Conflict, ...]
+    context: RunContext
+    round_name: str
+    settings: JointReplanSettings
+    assists: AssistLog
+    details: dict[str, Any]
+    agent: Any
+    options: dict[str, Any]
+    retry_agent: Any
+    retried: dict[str, Any]
+    retried_env: dict[str, Any]
+    #: the conflict partners left out of the confirmed paths; ``idle``: those held to theirs
+    partners: tuple[int, ...]
+    idle: tuple[int, ...]
+    started: float
+    env_steps: int = 0
+    leave_reward_learned_nothing: bool = False
+    # trainings so far, none of which has learned a plan (one that does ends the replanning)
+    trainings: int = 0
+    alone_trainings: int = 0
+    area_index: int = 0
+    seeds_on_area: int = 0
+    splitting: bool = False
+    alone_first_tried: bool = False
+    reroute_tried: bool = True
+    blocker_sought: bool = True
+    seek_blocker_first: bool = False
+    # the first area's blocking robot, once searched for: the same answer for the fallback
+    first_area_blocker: tuple[int, int] | None = None
+    first_area_searched: bool = False
+    areas: list[CollisionArea] = field(default_factory=list)
+
+    @classmethod
+    def start(cls, problem, plan, cluster, conflicts, context, round_name, replanned, knobs) -> _Group:
+        settings = JointReplanSettings(**knobs)
+        assists = AssistLog(stage3_assists(context.agent, **settings.as_keywords()))
+        details: dict[str, Any] = {
+            "planner": "joint_per_dqn" + search_tag(assists.declared),
+            "robots": [robot + 1 for robot in cluster],
+            "attempts": [],
+        }
+        agent, options = joint_agent(context.agent, settings.model, settings.env)
+        retry_agent, retry_options = joint_agent(
+            context.agent, settings.model, settings.env, retry=True, retry_model=settings.retry_model
         )
+        partners = conflict_partners(cluster, conflicts)
+        if partners:
+            details["unconfirmed"] = [robot + 1 for robot in partners]
+        # the partners whose paths stay this round, if they may be held to (see confirm_idle_partners)
+        idle: tuple[int, ...] = ()
+        if settings.confirm_idle_partners and settings.search_areas and replanned is not None:
+            idle = tuple(robot for robot in partners if robot not in set(replanned))
+        blocker_sought = not (settings.unconfirm_blocker and settings.search_areas)
+        return cls(
+            problem, plan, tuple(cluster), tuple(conflicts), context, round_name, settings, assists, details,
+            agent, options, retry_agent, model_changes(agent, retry_agent),
+            {key: value for key, value in retry_options.items() if options.get(key) != value},
+            partners, idle, started=time.perf_counter(),
+            reroute_tried=not (settings.reroute_around_rest and settings.search_areas),
+            blocker_sought=blocker_sought,
+            seek_blocker_first=not blocker_sought and settings.blocker_above_steps is not None,
+        )  # fmt: skip
+
+    def next_attempt(self) -> bool:
+        """Whether an attempt follows, on area ``area_index``: the group's joint trainings
+        (``max_attempts`` over ``max_areas``), then its robots alone (``alone_attempts``), and
+        once both are spent with nothing trained, the same again with the blocking robot left out
+        (``unconfirm_blocker``)."""
+        settings = self.settings
+        while True:
+            spent = False
+            if not self.splitting and (
+                self.trainings >= settings.max_attempts or self.area_index >= settings.max_areas
+            ):
+                if settings.alone_attempts and len(self.cluster) >= 2:
+                    self.splitting, self.area_index, self.seeds_on_area = True, 0, 0  # one robot at a time
+                else:
+                    spent = True
+            if self.splitting and (
+                self.alone_trainings >= settings.alone_attempts or self.area_index >= settings.max_areas
+            ):
+                spent = True
+            if not spent:
+                return True
+            blocker = self._fallback_blocker()
+            if blocker is None:
+                return False
+            self.leave_out(blocker[0])
+
+    def _fallback_blocker(self) -> tuple[int, int] | None:
+        """Nothing trained, as the search found no plan anywhere with the others confirmed: the
+        robot to leave out of them, once (``None``: none, or sought already)."""
+        if self.blocker_sought or self.trainings or self.alone_trainings:
+            return None
+        self.blocker_sought = True
+        if self.first_area_searched:
+            return self.first_area_blocker
+        return self.blocking_robot(self.area(0))
+
+    def blocking_robot(self, area: CollisionArea) -> tuple[int, int] | None:
+        with self.assists.timed("robot_left_out_by_search"):
+            return _blocking_robot(
+                self.problem, self.plan, area, self.options, self.settings.confirmed_paths_as,
+                self.settings.safety_margin, self.partners, self.context.deadline,
+            )  # fmt: skip
+
+    def leave_out(self, robot: int) -> None:
+        """Leave ``robot`` out of the confirmed paths, and start the schedule again."""
+        self.partners = _unconfirm(self.details, self.partners, robot)
+        self.splitting, self.area_index, self.seeds_on_area = False, 0, 0
+
+    def area(self, index: int) -> CollisionArea:
+        margin = self.settings.margin + index * self.settings.growth
+        return collision_area(
+            self.problem, self.plan, self.cluster, self.conflicts, margin, self.settings.max_conflict_steps
+        )
+
+    def open_attempt(self) -> _Attempt:
+        area = self.area(self.area_index)
+        self.areas.append(area)
         record: dict[str, Any] = {"rows": list(area.rows), "cols": list(area.cols), "t": [area.t_start, area.t_end]}
         if area.ends:
             record["ends"] = list(area.ends)
-        details["attempts"].append(record)
-        rested = rested_on_goal(plan, area)
+        self.details["attempts"].append(record)
+        rested = rested_on_goal(self.plan, area)
         if any(rested):
             record["rested"] = list(rested)
-        area_env = functools.partial(window_env, problem, plan, area)
-        unconfirmed = partners
-        alone = None
-        if splitting:
-            # the robots alone are searched instead: the joint search said its piece before
-            with assists.timed("robot_alone_by_search"):
-                alone = _alone_in_area(
-                    problem,
-                    plan,
-                    area,
-                    options,
-                    settings.confirmed_paths_as,
-                    settings.safety_margin,
-                    partners,
-                    rested,
-                    context.deadline,
-                )
-            if alone is None:
-                record["result"] = (
-                    "no robot of the group has a plan alone in this area (exhaustive search): not trained"
-                )
-                area_index, seeds_on_area = area_index + 1, 0
-                continue
-        else:
-            try:
-                probe = area_env(options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed)
-            except ValueError as error:
-                record["result"] = f"no joint env: {error}"
-                area_index, seeds_on_area = area_index + 1, 0
-                continue
-            # no joint plan costs less than the sum of the robots' own shortest paths
-            lowest_cost = int(probe.shortest_distances.sum())
-            if settings.search_areas:
-                with assists.timed("joint_search_feasibility"):
-                    lowest_cost = _search_area(probe, record, lowest_cost, rested, context.deadline)
-                # a search too large to decide has no fewest_steps, and seeks no blocker
-                fewest = record.get("fewest_steps", 0)
-                if seek_blocker_first and area_index == 0 and (fewest is None or fewest > settings.blocker_above_steps):
-                    seek_blocker_first = False
-                    with assists.timed("robot_left_out_by_search"):
-                        blocker = _blocking_robot(
-                            problem,
-                            plan,
-                            area,
-                            options,
-                            settings.confirmed_paths_as,
-                            settings.safety_margin,
-                            partners,
-                            context.deadline,
-                        )
-                    first_area_blocker, first_area_searched = blocker, True
-                    if blocker is not None and blocker[1] <= settings.blocker_above_steps:
-                        blocker_sought = True
-                        partners = _unconfirm(details, partners, blocker[0])
-                        record["result"] = f"not trained: robot {blocker[0] + 1} left out of the confirmed paths"
-                        continue
-                if lowest_cost is None:
-                    record["result"] = "no joint plan in this area (exhaustive search): not trained"
-                    area_index, seeds_on_area = area_index + 1, 0
-                    continue
-            if not reroute_tried and record.get("resting_robots_stay") is False:
-                reroute_tried = True
-                assists.use("reroute_gated_by_search")
-                rerouted = reroute_passers(
-                    problem,
-                    plan,
-                    area,
-                    rested,
-                    window_extra(plan, area, lowest_cost),
-                    context,
-                    round_name,
-                    more_partners=settings.reroute_more_partners,
-                    steps_per_partner=settings.reroute_steps_per_partner,
-                )
-                record["reroute"] = rerouted.record
-                env_steps += rerouted.env_steps
-                if rerouted.replan is not None:
-                    record["result"] = "not trained: rerouted around the resting robots"
-                    report = _stage_report(start, env_steps, True, details, assists)
-                    return replace(rerouted.replan, report=report)
-            if settings.alone_first and not alone_first_tried and record.get("lowest_cost") is not None:
-                alone_first_tried = True
-                with assists.timed("robot_alone_by_search"):
-                    candidate = _alone_in_area(
-                        problem,
-                        plan,
-                        area,
-                        options,
-                        settings.confirmed_paths_as,
-                        settings.safety_margin,
-                        partners,
-                        rested,
-                        context.deadline,
-                    )
-                if (
-                    candidate is not None
-                    and candidate.record["window_cost"] <= record["lowest_cost"]
-                    and (
-                        settings.alone_first_max_steps is None
-                        or candidate.record["fewest_steps"] <= settings.alone_first_max_steps
-                    )
-                ):
-                    alone = candidate
-        first_alone = alone is not None and not splitting
-        retrying = bool((retried or retried_env) and trainings)
-        # An area without a joint env or plan is left at once, untrained: it is no attempt, and
-        # a new seed would not change it. One that trains gets seeds_per_area attempts; a robot
-        # alone first is none of them, and the group trains on the same area after it.
-        if not first_alone:
-            seeds_on_area += 1
-            if seeds_on_area == settings.seeds_per_area:
-                area_index, seeds_on_area = area_index + 1, 0
-        train_area = area
-        fewest_steps = record.get("fewest_steps")
-        if alone is not None:
-            record["alone"] = alone.record
-            train_area, probe, lowest_cost, rested = alone.area, alone.env, alone.lowest_cost, alone.rested
-            fewest_steps = alone.record["fewest_steps"]
-            make_env = alone.make_env
-        else:
-            held_started = time.perf_counter()
-            held = _hold_idle_partners(
-                area_env,
-                options,
-                settings.confirmed_paths_as,
-                settings.safety_margin,
-                idle,
-                partners,
-                rested,
-                fewest_steps,
-                context.deadline,
+        area_env = functools.partial(window_env, self.problem, self.plan, area)
+        return _Attempt(len(self.details["attempts"]) - 1, area, record, rested, area_env, self.partners)
+
+    def skip_area(self, attempt: _Attempt, why: str) -> object:
+        """An area without a joint env or plan is left at once, untrained: it is no attempt, and
+        a new seed would not change it."""
+        attempt.record["result"] = why
+        self.area_index, self.seeds_on_area = self.area_index + 1, 0
+        return _SKIP
+
+    def count_attempt(self, attempt: _Attempt) -> None:
+        """An area that trains gets ``seeds_per_area`` attempts; a robot alone first is none of
+        them, and the group trains on the same area after it."""
+        if not attempt.first_alone:
+            self.seeds_on_area += 1
+            if self.seeds_on_area == self.settings.seeds_per_area:
+                self.area_index, self.seeds_on_area = self.area_index + 1, 0
+
+    def last_area(self) -> CollisionArea:
+        return self.areas[-1] if self.areas else self.area(0)
+
+    def report(self, success: bool) -> StageReport:
+        return _stage_report(self.started, self.env_steps, success, self.details, self.assists)
+
+
+#: what a part gives back for an area it leaves untrained
+_SKIP = object()
+
+
+@dataclass
+class _Attempt:
+    """One attempt: its area and record, and what the search and its parts made of the area."""
+
+    index: int
+    area: CollisionArea
+    record: dict[str, Any]
+    rested: tuple[int, ...]
+    area_env: functools.partial
+    unconfirmed: tuple[int, ...]
+    #: the robot that trains alone (the schedule's split, or ``alone_first``)
+    alone: _AloneArea | None = None
+    first_alone: bool = False
+    probe: JointActionGridEnv | None = None
+    lowest_cost: int | None = None
+
+
+def _prepare(group: _Group, attempt: _Attempt) -> Replan | object | None:
+    """The area's search and the parts it gates, before the attempt trains: ``_SKIP`` for an
+    area left untrained, a :class:`Replan` where the group was rerouted, else ``None``."""
+    if group.splitting:
+        # the robots alone are searched instead: the joint search said its piece before
+        with group.assists.timed("robot_alone_by_search"):
+            attempt.alone = _robot_alone(group, attempt)
+        if attempt.alone is None:
+            return group.skip_area(
+                attempt, "no robot of the group has a plan alone in this area (exhaustive search): not trained"
             )
-            if idle and fewest_steps is not None:
-                assists.use("idle_partners_by_search", time.perf_counter() - held_started)
-            if held is not None:
-                probe, unconfirmed, lowest_cost = held.env, held.unconfirmed, held.lowest_cost
-                record |= held.record | {"confirmed_partners": [robot + 1 for robot in idle]}
-            area_options = options | _rest_rewards(settings, rested, record, leave_reward_learned_nothing)
-            if retrying and retried_env:
-                area_options = area_options | retried_env
-                record["retry_env"] = retried_env
-            make_env = functools.partial(
-                area_env, area_options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed
-            )
-        attempt_agent = agent
-        if retrying:
-            attempt_agent = retry_agent
-            if retried:
-                record["retry_model"] = retried
-        make_model = model_factory(attempt_agent)
-        eps = _exploration_from_search(settings, attempt_agent, fewest_steps, record)
-        if eps is not None:
-            make_model = functools.partial(make_model, exploration_initial_eps=eps)
-            assists.use("exploration_from_search")
-        patience = _patience_from_search(settings, attempt_agent.early_stopping.patience, record)
-        if patience is None:
-            patience = attempt_agent.early_stopping.patience
-        else:
-            assists.use("patience_from_search")
-        training = _Training(
-            make_env=make_env,
-            make_model=make_model,
-            agent=attempt_agent,
-            area=train_area,
-            name=f"{round_name}_robots{'-'.join(str(r + 1) for r in train_area.robots)}_attempt{attempt + 1}",
-            # its own seed per round, cluster and attempt: a retry is a new draw
-            seed=robot_seed(context.seed, zlib.crc32(f"{round_name}/{min(cluster)}/{attempt}".encode())),
-            patience=patience,
-            lowest_cost=lowest_cost if settings.stop_at_known_cost else None,
-            give_up_after=None if settings.give_up_steps is None else int(settings.give_up_steps) * _pairs(train_area),
-            refine=functools.partial(_judged, probe, rested, settings.drop_needless_waits),
+        return None
+    skipped = _search_jointly(group, attempt)
+    if skipped is not None:
+        return skipped
+    rerouted = _reroute(group, attempt)
+    if rerouted is not None:
+        return rerouted
+    _alone_first(group, attempt)
+    attempt.first_alone = attempt.alone is not None
+    return None
+
+
+def _robot_alone(group: _Group, attempt: _Attempt) -> _AloneArea | None:
+    settings = group.settings
+    return _alone_in_area(
+        group.problem, group.plan, attempt.area, group.options, settings.confirmed_paths_as,
+        settings.safety_margin, group.partners, attempt.rested, group.context.deadline,
+    )  # fmt: skip
+
+
+def _search_jointly(group: _Group, attempt: _Attempt) -> object | None:
+    """The area's joint env and, with ``search_areas``, its exhaustive search: the lowest cost
+    a training may stop at, an area with no joint plan skipped, and on the first area a robot
+    left out where its path blocks (``blocker_above_steps``). ``_SKIP`` or ``None``."""
+    settings, record = group.settings, attempt.record
+    try:
+        attempt.probe = attempt.area_env(
+            group.options, settings.confirmed_paths_as, settings.safety_margin, attempt.unconfirmed
         )
-        result, fork = _train_attempt(training, context)
-        if fork is _PRESUMED:
-            # this process is the fork: on as if the attempt had learned no plan
-            details.setdefault("trained_ahead", []).append(attempt + 1)
-            fork = None
-        _record_training_assists(assists, result, searched=record.get("lowest_cost") is not None or alone is not None)
-        env_steps += result.env_steps
-        trainings += not first_alone
-        alone_trainings += splitting
-        record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
-        if result.best is None:
-            leave_reward_learned_nothing |= "leave_goal_rewards" in record
-            record["result"] = (
-                f"gave up after {result.env_steps} steps without a solved rollout"
-                if result.gave_up
-                else "no collision-free joint plan learned"
-            )
-            if fork is not None:
-                # what follows this attempt is the fork's to tell: it went on ahead
-                outcome = fork.outcome()
-                if outcome is not None:
-                    return _with_attempt(outcome, attempt, record, result.env_steps)
-            continue
-        if fork is not None:
-            ran_s = fork.cancel()
-            details["trained_ahead_cancelled_s"] = round(details.get("trained_ahead_cancelled_s", 0.0) + ran_s, 3)
-            _discard_later_attempts(context, round_name, cluster, attempt)
-        record["result"] = f"solved in {result.best.steps} local steps"
-        record["cost"] = result.best.cost
-        record["first_success_step"] = result.first_success_step
-        segments = tuple(
-            tuple(train_area.to_global(cell) for cell in result.best.path(k)) for k in range(len(train_area.robots))
+    except ValueError as error:
+        return group.skip_area(attempt, f"no joint env: {error}")
+    # no joint plan costs less than the sum of the robots' own shortest paths
+    attempt.lowest_cost = int(attempt.probe.shortest_distances.sum())
+    if not settings.search_areas:
+        return None
+    with group.assists.timed("joint_search_feasibility"):
+        attempt.lowest_cost = _search_area(
+            attempt.probe, record, attempt.lowest_cost, attempt.rested, group.context.deadline
         )
-        return Replan(train_area, segments, _stage_report(start, env_steps, True, details, assists))
-    return Replan(area, None, _stage_report(start, env_steps, False, details, assists))
+    # a search too large to decide has no fewest_steps, and seeks no blocker
+    fewest = record.get("fewest_steps", 0)
+    if group.seek_blocker_first and group.area_index == 0 and (fewest is None or fewest > settings.blocker_above_steps):
+        group.seek_blocker_first = False
+        blocker = group.blocking_robot(attempt.area)
+        group.first_area_blocker, group.first_area_searched = blocker, True
+        if blocker is not None and blocker[1] <= settings.blocker_above_steps:
+            group.blocker_sought = True
+            # on the first area, before anything trained: the schedule stands where it is
+            group.partners = _unconfirm(group.details, group.partners, blocker[0])
+            record["result"] = f"not trained: robot {blocker[0] + 1} left out of the confirmed paths"
+            return _SKIP
+    if attempt.lowest_cost is None:
+        return group.skip_area(attempt, "no joint plan in this area (exhaustive search): not trained")
+    return None
+
+
+def _reroute(group: _Group, attempt: _Attempt) -> Replan | None:
+    """``reroute_around_rest``, once: where the area's cheapest plan moves a robot off the goal
+    it rested on, the group's other robots trained a way round on the whole map first."""
+    if group.reroute_tried or attempt.record.get("resting_robots_stay") is not False:
+        return None
+    group.reroute_tried = True
+    group.assists.use("reroute_gated_by_search")
+    settings, area = group.settings, attempt.area
+    rerouted = reroute_passers(
+        group.problem, group.plan, area, attempt.rested, window_extra(group.plan, area, attempt.lowest_cost),
+        group.context, group.round_name,
+        more_partners=settings.reroute_more_partners, steps_per_partner=settings.reroute_steps_per_partner,
+    )  # fmt: skip
+    attempt.record["reroute"] = rerouted.record
+    group.env_steps += rerouted.env_steps
+    if rerouted.replan is None:
+        return None
+    attempt.record["result"] = "not trained: rerouted around the resting robots"
+    return replace(rerouted.replan, report=group.report(True))
+
+
+def _alone_first(group: _Group, attempt: _Attempt) -> None:
+    """``alone_first``, once: one robot alone trains first where the search finds its plan as
+    cheap as the group's cheapest, in at most ``alone_first_max_steps`` steps."""
+    settings, record = group.settings, attempt.record
+    if not settings.alone_first or group.alone_first_tried or record.get("lowest_cost") is None:
+        return
+    group.alone_first_tried = True
+    with group.assists.timed("robot_alone_by_search"):
+        candidate = _robot_alone(group, attempt)
+    if (
+        candidate is not None
+        and candidate.record["window_cost"] <= record["lowest_cost"]
+        and (
+            settings.alone_first_max_steps is None or candidate.record["fewest_steps"] <= settings.alone_first_max_steps
+        )
+    ):
+        attempt.alone = candidate
+
+
+def _training(group: _Group, attempt: _Attempt) -> _Training:
+    """The attempt's training: its env (the robot alone's, or the group's with its idle partners
+    held and its rest rewards), its model (the retry model after a training that learned
+    nothing), its exploration and patience from the search, its seed and its stop rules."""
+    settings, record, context = group.settings, attempt.record, group.context
+    retrying = bool((group.retried or group.retried_env) and group.trainings)
+    fewest_steps = record.get("fewest_steps")
+    if attempt.alone is not None:
+        alone = attempt.alone
+        record["alone"] = alone.record
+        attempt.area, attempt.probe, attempt.lowest_cost, attempt.rested = (
+            alone.area,
+            alone.env,
+            alone.lowest_cost,
+            alone.rested,
+        )
+        fewest_steps = alone.record["fewest_steps"]
+        make_env = alone.make_env
+    else:
+        make_env = _group_env(group, attempt, fewest_steps, retrying)
+    attempt_agent = group.agent
+    if retrying:
+        attempt_agent = group.retry_agent
+        if group.retried:
+            record["retry_model"] = group.retried
+    make_model = model_factory(attempt_agent)
+    eps = _exploration_from_search(settings, attempt_agent, fewest_steps, record)
+    if eps is not None:
+        make_model = functools.partial(make_model, exploration_initial_eps=eps)
+        group.assists.use("exploration_from_search")
+    patience = _patience_from_search(settings, attempt_agent.early_stopping.patience, record)
+    if patience is None:
+        patience = attempt_agent.early_stopping.patience
+    else:
+        group.assists.use("patience_from_search")
+    area, name = attempt.area, group.round_name
+    return _Training(
+        make_env=make_env,
+        make_model=make_model,
+        agent=attempt_agent,
+        area=area,
+        name=f"{name}_robots{'-'.join(str(r + 1) for r in area.robots)}_attempt{attempt.index + 1}",
+        # its own seed per round, cluster and attempt: a retry is a new draw
+        seed=robot_seed(context.seed, zlib.crc32(f"{name}/{min(group.cluster)}/{attempt.index}".encode())),
+        patience=patience,
+        lowest_cost=attempt.lowest_cost if settings.stop_at_known_cost else None,
+        give_up_after=None if settings.give_up_steps is None else int(settings.give_up_steps) * _pairs(area),
+        refine=functools.partial(_judged, attempt.probe, attempt.rested, settings.drop_needless_waits),
+    )
+
+
+def _group_env(group: _Group, attempt: _Attempt, fewest_steps: int | None, retrying: bool) -> functools.partial:
+    """The group's joint env for the attempt: its idle partners held to their paths where the
+    search allows (``confirm_idle_partners``), its rest rewards, and the retry env's options."""
+    settings, record = group.settings, attempt.record
+    held_started = time.perf_counter()
+    held = _hold_idle_partners(
+        attempt.area_env, group.options, settings.confirmed_paths_as, settings.safety_margin, group.idle,
+        group.partners, attempt.rested, fewest_steps, group.context.deadline,
+    )  # fmt: skip
+    if group.idle and fewest_steps is not None:
+        group.assists.use("idle_partners_by_search", time.perf_counter() - held_started)
+    if held is not None:
+        attempt.probe, attempt.unconfirmed, attempt.lowest_cost = held.env, held.unconfirmed, held.lowest_cost
+        record |= held.record | {"confirmed_partners": [robot + 1 for robot in group.idle]}
+    area_options = group.options | _rest_rewards(settings, attempt.rested, record, group.leave_reward_learned_nothing)
+    if retrying and group.retried_env:
+        area_options = area_options | group.retried_env
+        record["retry_env"] = group.retried_env
+    return functools.partial(
+        attempt.area_env, area_options, settings.confirmed_paths_as, settings.safety_margin, attempt.unconfirmed
+    )
+
+
+def _finish(group: _Group, attempt: _Attempt, training: _Training, result: TrainingResult, fork: Any) -> Replan | None:
+    """What the attempt's training came to: the group's plan if it learned one, else ``None``
+    for the next attempt (or, where a fork went on ahead, the fork's outcome)."""
+    record, context = attempt.record, group.context
+    if fork is _PRESUMED:
+        # this process is the fork: on as if the attempt had learned no plan
+        group.details.setdefault("trained_ahead", []).append(attempt.index + 1)
+        fork = None
+    searched = record.get("lowest_cost") is not None or attempt.alone is not None
+    _record_training_assists(group.assists, result, searched=searched)
+    group.env_steps += result.env_steps
+    group.trainings += not attempt.first_alone
+    group.alone_trainings += group.splitting
+    record |= {"env_steps": result.env_steps, "wall_time_s": round(result.wall_time_s, 3)}
+    if result.best is None:
+        group.leave_reward_learned_nothing |= "leave_goal_rewards" in record
+        record["result"] = (
+            f"gave up after {result.env_steps} steps without a solved rollout"
+            if result.gave_up
+            else "no collision-free joint plan learned"
+        )
+        # what follows this attempt is the fork's to tell: it went on ahead
+        outcome = None if fork is None else fork.outcome()
+        return None if outcome is None else _with_attempt(outcome, attempt.index, record, result.env_steps)
+    if fork is not None:
+        ran_s = fork.cancel()
+        details = group.details
+        details["trained_ahead_cancelled_s"] = round(details.get("trained_ahead_cancelled_s", 0.0) + ran_s, 3)
+        _discard_later_attempts(context, group.round_name, group.cluster, attempt.index)
+    record["result"] = f"solved in {result.best.steps} local steps"
+    record["cost"] = result.best.cost
+    record["first_success_step"] = result.first_success_step
+    area = training.area
+    segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
+    return Replan(area, segments, group.report(True))
 
 
 def _rest_rewards(
