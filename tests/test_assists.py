@@ -13,7 +13,7 @@ from dcte_sb3.envs import scenario_env
 from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE, AssistLog, merge_assists, search_tag
 from dcte_sb3.pipeline.individual import stage1_assists
 from dcte_sb3.pipeline.replan import stage3_assists
-from dcte_sb3.pipeline.replan_settings import JointReplanSettings
+from dcte_sb3.pipeline.replan.settings import JointReplanSettings
 from dcte_sb3.reports.results import lower_bound
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.callbacks import GreedyRollout

@@ -23,18 +23,22 @@ from dcte_sb3.envs.search import (
     lowest_sum_of_costs,
     shortest_solution,
 )
-from dcte_sb3.pipeline import replan as replan_module
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.plan import CollisionArea, Plan
 from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
 from dcte_sb3.pipeline.replan import (
     collision_area,
+    loop,
     replan_jointly,
     rested_on_goal,
+    search,
+    training,
     window_env,
     without_needless_waits,
 )
-from dcte_sb3.pipeline.replan_settings import JointReplanSettings
+from dcte_sb3.pipeline.replan.area import segment_cost, window_extra
+from dcte_sb3.pipeline.replan.parts import reroute
+from dcte_sb3.pipeline.replan.settings import JointReplanSettings
 from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.agent import joint_agent
@@ -148,7 +152,7 @@ def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trai
     cell); at margin 1 it has a 2-step plan. One attempt goes to the first area that can train."""
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
@@ -223,7 +227,7 @@ def stop_before_training(monkeypatch):
         seen.update(kwargs)
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    monkeypatch.setattr(training, "train_on_grid", no_training)
     return seen
 
 
@@ -394,7 +398,7 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
         seen.update(kwargs)
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    monkeypatch.setattr(training, "train_on_grid", no_training)
     with pytest.raises(RuntimeError, match="stop here"):
         settings = {} if search_areas else WITHOUT_SEARCH
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), **settings)
@@ -445,8 +449,8 @@ def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound
         seen.update(kwargs)
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(replan_module, "fewest_steps_to_success", too_large)
-    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    monkeypatch.setattr(search, "fewest_steps_to_success", too_large)
+    monkeypatch.setattr(training, "train_on_grid", no_training)
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     assert seen["lowest_cost"] == 4 and seen["patience"] == 2  # the shortest paths' bound, the agent's patience
@@ -514,7 +518,7 @@ def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatc
             seen[f"goes on after check {step}"] = callback._on_step()
         return TrainingResult(model, callback.best, 2, 1, 0.0)
 
-    monkeypatch.setattr(replan_module, "train_on_grid", judged_training)
+    monkeypatch.setattr(training, "train_on_grid", judged_training)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     attempt = replan.report.details["attempts"][0]
     assert (attempt["rested"], attempt["lowest_cost"], attempt["cost"]) == ([8, 0], 8, 8)
@@ -554,16 +558,16 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
         seen["env"] = make_env()
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(replan_module, "train_on_grid", no_training)
+    monkeypatch.setattr(training, "train_on_grid", no_training)
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
     rewards_given = seen["env"].leave_goal_rewards
     assert (None if rewards_given is None else rewards_given.tolist()) == rewards
     # held to its goal, the resting robot leaves the others to give way: no return penalty for them
     assert seen["env"].return_to_start_reward == (0.0 if stays else RETURN_TO_START_REWARD)
-    search = {}
-    replan_module._search_area(window_of(problem, plan), search, 0, rested_on_goal(plan, replan_area(problem, plan)))
-    assert search["resting_robots_stay"] is stays
+    record = {}
+    search.search_area(window_of(problem, plan), record, 0, rested_on_goal(plan, replan_area(problem, plan)))
+    assert record["resting_robots_stay"] is stays
 
 
 @pytest.mark.parametrize(
@@ -579,7 +583,7 @@ def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(monkeypa
         seen["model"] = make_model(env=make_env())
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(replan_module, "train_on_grid", build_only)
+    monkeypatch.setattr(training, "train_on_grid", build_only)
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(
             problem,
@@ -606,7 +610,7 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
         returns.append(env.return_to_start_reward)
         return TrainingResult(None, None, 100, None, 0.0)
 
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing)
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing)
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, alone_attempts=0)
     assert replan.segments is None
@@ -630,7 +634,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
 ):
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
     preset = agent()
     preset.joint_retry_model = agent_section
     replan = replan_jointly(
@@ -654,7 +658,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
 def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(models))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
     preset = agent()
     preset.joint_retry_model = {}
     replan = replan_jointly(
@@ -668,7 +672,7 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
 def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry_env(monkeypatch, retry_model):
     problem, plan = corridor()
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
     preset = agent()
     preset.joint_retry_model = retry_model
     preset.joint_retry_env = {"terminate_on_hit": True}
@@ -703,7 +707,7 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
     does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
     problem, plan = corridor()
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
     replan = replan_jointly(
         problem,
         plan,
@@ -737,7 +741,7 @@ def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt(monkeypatch):
     east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
     problem, plan = PlanningProblem(grid, (east[0], west[0]), (east[-1], west[-1])), Plan((east, west))
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
     (attempt,) = replan.report.details["attempts"]
@@ -854,7 +858,7 @@ def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_gr
 ):
     problem, plan = case()
     envs = []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
@@ -922,7 +926,7 @@ def no_joint_training(make_env, make_model, **kwargs):
 @pytest.mark.slow
 def test_a_robot_passing_a_resting_robots_goal_is_rerouted_through_the_other_door(monkeypatch):
     problem, plan = resting_in_a_door()
-    monkeypatch.setattr(replan_module, "train_on_grid", no_joint_training)
+    monkeypatch.setattr(training, "train_on_grid", no_joint_training)
     replan = replan_jointly(
         problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), reroute_around_rest=True
     )
@@ -945,7 +949,7 @@ ONE_DOOR = np.array([[cell == "@" for cell in row] for row in [".......", "@.@@@
 @pytest.mark.parametrize("reroute, grid", [(False, DOORS), (True, ONE_DOOR)], ids=["off", "no other door"])
 def test_without_a_way_around_the_resting_robot_the_area_trains(monkeypatch, reroute, grid):
     problem, plan = resting_in_a_door(grid)
-    monkeypatch.setattr(replan_module, "train_on_grid", no_joint_training)
+    monkeypatch.setattr(training, "train_on_grid", no_joint_training)
     with pytest.raises(RuntimeError, match="the area trains"):
         context = RunContext(agent=agent(), seed=0)
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, reroute_around_rest=reroute)
@@ -953,9 +957,9 @@ def test_without_a_way_around_the_resting_robot_the_area_trains(monkeypatch, rer
 
 def test_a_robot_with_no_way_around_the_resting_robots_trains_nothing(monkeypatch):
     problem, plan = resting_in_a_door(ONE_DOOR)
-    monkeypatch.setattr(replan_module, "learn_one_path", no_joint_training)
+    monkeypatch.setattr(reroute, "learn_one_path", no_joint_training)
     context = RunContext(agent=agent(), seed=0)
-    found = replan_module.reroute_passers(problem, plan, replan_area(problem, plan), (7, 0), 12, context, "stage3")
+    found = reroute.reroute_passers(problem, plan, replan_area(problem, plan), (7, 0), 12, context, "stage3")
     assert (found.replan, found.env_steps) == (None, 0)
     assert found.record["result"] == "robot 2 has no way to its goal around the resting robots: not trained"
 
@@ -964,23 +968,23 @@ def test_rerouted_paths_that_add_as_much_as_the_area_are_not_kept(monkeypatch):
     problem, plan = resting_in_a_door()
     area = replan_area(problem, plan)
     long_way = THE_OTHER_WAY[:3] + ((2, 6),) + THE_OTHER_WAY[2:]  # a loop: it arrives at t = 9
-    monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (long_way, 123, 0.1))
+    monkeypatch.setattr(reroute, "learn_one_path", lambda *args: (long_way, 123, 0.1))
     context = RunContext(agent=agent(), seed=0)
     added = 9 - plan.costs[1]
-    kept = replan_module.reroute_passers(problem, plan, area, (7, 0), added + 1, context, "stage3")
+    kept = reroute.reroute_passers(problem, plan, area, (7, 0), added + 1, context, "stage3")
     assert kept.replan is not None and kept.replan.segments[0][: len(long_way)] == long_way
     assert (kept.env_steps, kept.record["extra"]) == (123, added)
-    same = replan_module.reroute_passers(problem, plan, area, (7, 0), added, context, "stage3")
+    same = reroute.reroute_passers(problem, plan, area, (7, 0), added, context, "stage3")
     assert same.replan is None and same.record["result"].startswith("kept to the area")
 
 
 def test_a_negative_window_extra_is_what_the_plan_gains():
     problem, plan = resting_in_a_door()
     area = replan_area(problem, plan)
-    current = replan_module._segment_cost(plan, 0, area.t_start, area.robot_ends[0], 0)
-    current += replan_module._segment_cost(plan, 1, area.t_start, area.robot_ends[1], 0)
-    assert replan_module.window_extra(plan, area, current) == 0
-    assert replan_module.window_extra(plan, area, current - 2) == -2
+    current = segment_cost(plan, 0, area.t_start, area.robot_ends[0], 0)
+    current += segment_cost(plan, 1, area.t_start, area.robot_ends[1], 0)
+    assert window_extra(plan, area, current) == 0
+    assert window_extra(plan, area, current - 2) == -2
 
 
 # A third robot comes up through the other door (at t = 2) and stays above the wall: robot 2's
@@ -995,9 +999,9 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
     conflicts = detect_conflicts(plan)
     assert [(c.robots, c.t) for c in conflicts] == [((0, 1), 11)]
     area = collision_area(problem, plan, (0, 1), conflicts, margin=2)
-    monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
+    monkeypatch.setattr(reroute, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
     context = RunContext(agent=agent(), seed=0)
-    found = replan_module.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=allowed)
+    found = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=allowed)
     assert found.record["blocked_goals_of"] == [1, 3]
     if allowed is None:
         assert found.replan is not None and "partners" not in found.record
@@ -1013,12 +1017,12 @@ def test_a_way_round_may_meet_one_more_robot_per_steps_it_saves(monkeypatch, spa
     plan = Plan((IN_THE_DOOR, THROUGH_THE_DOOR, UP_THROUGH_THE_OTHER_DOOR))
     problem = PlanningProblem(DOORS, tuple(path[0] for path in plan.paths), tuple(path[-1] for path in plan.paths))
     area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
-    monkeypatch.setattr(replan_module, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
+    monkeypatch.setattr(reroute, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
     context = RunContext(agent=agent(), seed=0)
-    refused = replan_module.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0)
+    refused = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0)
     saved = 12 - refused.record["extra"]
     assert refused.replan is None and saved > 1
-    found = replan_module.reroute_passers(
+    found = reroute.reroute_passers(
         problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0, steps_per_partner=saved + spare
     )
     assert found.record["partners"] == [[], [3]]
@@ -1049,9 +1053,9 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
     envs, searches = [], []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
-    seek = replan_module._blocking_robot
-    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: searches.append(args) or seek(*args))
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    seek = loop.blocking_robot
+    monkeypatch.setattr(loop, "blocking_robot", lambda *args: searches.append(args) or seek(*args))
     context = RunContext(agent=agent(), seed=0)
     settings = {
         "first area": {},  # the default: the first area has no plan, which is above any steps
@@ -1090,15 +1094,15 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
     problem, plan = corridor()
     conflicts = detect_conflicts(plan)
     envs, sought = [], []
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing(envs=envs))
-    seek = replan_module._blocking_robot
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    seek = loop.blocking_robot
 
     def blocking_robot(*args):
         found = seek(*args)
         sought.append(found)
         return found
 
-    monkeypatch.setattr(replan_module, "_blocking_robot", blocking_robot)
+    monkeypatch.setattr(loop, "blocking_robot", blocking_robot)
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(
         problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=1, blocker_above_steps=above
@@ -1113,14 +1117,14 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
 def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatch, deadline_after_checks):
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing())
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing())
     # the checks of the areas' searches, jointly and alone, before the blocking robot is sought
     areas = deadline_after_checks(10_000)
     context = RunContext(agent=agent(), seed=0, deadline=areas)
     replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=False)
     assert areas.checked > 0
     calls = []
-    seek = replan_module._blocking_robot
+    seek = loop.blocking_robot
 
     def blocking_robot(*args):
         calls.append("sought")
@@ -1128,7 +1132,7 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
         calls.append("found")
         return robot
 
-    monkeypatch.setattr(replan_module, "_blocking_robot", blocking_robot)
+    monkeypatch.setattr(loop, "blocking_robot", blocking_robot)
     context = RunContext(agent=agent(), seed=0, deadline=deadline_after_checks(areas.checked))
     with pytest.raises(TimeLimitReached, match="reached in an exhaustive search"):
         # sought where nothing trained, after every area's searches
@@ -1139,9 +1143,9 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
 def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):
     """A group whose trainings learned nothing fails as before: its areas held plans."""
     problem, plan = corridor()
-    monkeypatch.setattr(replan_module, "train_on_grid", learns_nothing())
+    monkeypatch.setattr(training, "train_on_grid", learns_nothing())
     looked = []
-    monkeypatch.setattr(replan_module, "_blocking_robot", lambda *args: looked.append(args) or (2, 1))
+    monkeypatch.setattr(loop, "blocking_robot", lambda *args: looked.append(args) or (2, 1))
     context = RunContext(agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=1, max_areas=1)
     assert replan.segments is None and not looked and "unconfirmed_blocker" not in replan.report.details

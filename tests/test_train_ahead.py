@@ -12,7 +12,8 @@ from dcte_sb3.pipeline import workers
 from dcte_sb3.pipeline.ahead import PresumedFailed, fork_ahead, settled_in_fork
 from dcte_sb3.pipeline.conflicts import detect_conflicts
 from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.replan import _discard_later_attempts, replan_jointly
+from dcte_sb3.pipeline.replan import replan_jointly
+from dcte_sb3.pipeline.replan.training import discard_later_attempts
 from dcte_sb3.pipeline.workers import run_jobs, spare_workers_tracked, take_spare_worker
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks are Linux only")
@@ -143,6 +144,6 @@ def test_a_cancelled_fork_leaves_no_files_of_the_attempts_it_trained(tmp_path):
     (tmp_path / "models").mkdir()
     for name in ("stage3_round2_robots1-2_attempt1.zip", "stage3_round2_robots1-2_attempt3.zip"):
         (tmp_path / "models" / name).touch()
-    _discard_later_attempts(RunContext(agent=None, run_dir=tmp_path), "stage3_round2", (0, 1), attempt=0)
+    discard_later_attempts(RunContext(agent=None, run_dir=tmp_path), "stage3_round2", (0, 1), attempt=0)
     assert sorted(p.name for p in (tmp_path / "tensorboard").iterdir()) == sorted([names[0], names[3], names[4]])
     assert [p.name for p in (tmp_path / "models").iterdir()] == ["stage3_round2_robots1-2_attempt1.zip"]

@@ -1,6 +1,6 @@
 # Stage 3: the robots of a group (pipeline.max_robots at most) replan jointly with a
 # joint-action PERDQN (5 actions each) inside their collision area. Each knob's full meaning is in
-# JointReplanSettings (dcte_sb3/pipeline/replan_settings.py); the measurements behind the defaults
+# JointReplanSettings (dcte_sb3/pipeline/replan/settings.py); the measurements behind the defaults
 # are in benchmarks/notes/2026-12-24-experiment-log.md. Knobs marked [search] need search_areas:
 # without it they must be off (0, false or null), else the run is refused.
 _target_: dcte_sb3.pipeline.replan.replan_jointly
