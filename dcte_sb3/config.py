@@ -18,7 +18,9 @@ def load_group_config(group: str, name: str) -> DictConfig:
     """``conf/<group>/<name>.yaml`` as an OmegaConf object, e.g. ``load_group_config("agent", "paper")``.
 
     An entry that extends others of its group (``defaults: [tuned, _self_]``, as
-    ``agent/qrdqn.yaml`` does) is merged over them, as Hydra composes it.
+    ``agent/qrdqn.yaml`` does) is merged over them, as Hydra composes it, and so are the options
+    of its nested groups that write into it (``parts/reroute: "on"`` in ``pipeline/replan/joint_dqn.yaml``,
+    whose files say ``# @package pipeline.replan``); other groups' choices are left out.
     """
     path = CONF_DIR / group / f"{name}.yaml"
     if not path.is_file():
@@ -28,6 +30,20 @@ def load_group_config(group: str, name: str) -> DictConfig:
     assert isinstance(config, DictConfig)
     defaults = config.pop("defaults", [])
     bases = [load_group_config(group, str(entry)) for entry in defaults if isinstance(entry, str) and entry != "_self_"]
+    bases += [part for entry in defaults if isinstance(entry, DictConfig) for part in _parts_of(group, entry)]
     merged = OmegaConf.merge(*bases, config)
     assert isinstance(merged, DictConfig)
     return merged
+
+
+def _parts_of(group: str, entry: DictConfig) -> list[DictConfig]:
+    """The options a defaults entry chooses from groups nested in ``group`` whose files write
+    into ``group``'s own package (``# @package pipeline.replan``)."""
+    found = []
+    for sub, option in entry.items():
+        path = CONF_DIR / group / str(sub) / f"{option}.yaml"
+        if path.is_file() and path.read_text().startswith(f"# @package {group.replace('/', '.')}\n"):
+            part = OmegaConf.load(path)
+            assert isinstance(part, DictConfig)
+            found.append(part)
+    return found

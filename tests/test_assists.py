@@ -3,11 +3,12 @@ every reported figure rests on (the stop at a known cost, the lower bound, the d
 
 import numpy as np
 import pytest
+from hydra import compose, initialize_config_dir
 from stable_baselines3.common.logger import configure
 
 from dcte_sb3 import PERDQN
 from dcte_sb3.baselines.joint_dqn import JointDQNPipeline
-from dcte_sb3.config import load_group_config
+from dcte_sb3.config import CONF_DIR, load_group_config
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import scenario_env
 from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE, AssistLog, merge_assists, search_tag
@@ -90,8 +91,14 @@ def test_switching_a_stage3_assist_off_removes_its_entry(name, off):
     assert "idle_partners_by_search" in stage3_assists(tuned(), confirm_idle_partners=True)
 
 
+def composed_pipeline(*overrides):
+    """``pipeline`` as dcte-run composes it, its stage-3 parts' groups included."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        return compose("config", overrides=list(overrides)).pipeline
+
+
 def test_the_unassisted_settings_leave_only_single_robot_distances():
-    preset = load_group_config("pipeline", "dcte_unassisted")
+    preset = composed_pipeline("pipeline=dcte_unassisted")
     replan = {key: value for key, value in preset.replan.items() if not key.startswith("_")}
     JointReplanSettings(**replan)
     assert set(stage3_assists(tuned(), **replan)) <= set(SINGLE_ROBOT_DISTANCE)
@@ -194,3 +201,34 @@ def test_a_deadline_passes_when_its_time_is_up_and_check_says_where(monkeypatch)
     with pytest.raises(TimeLimitReached, match="time_limit_s=5 reached in stage3_round2") as reached:
         deadline.check("stage3_round2")
     assert reached.value.where == "stage3_round2" and reached.value.limit_s == 5.0
+
+
+@pytest.mark.parametrize(
+    "part, option, settings",
+    [
+        ("alone", "off", {"alone_attempts": 0, "alone_first": False}),
+        ("alone", "first", {"alone_attempts": 1, "alone_first": True}),
+        ("reroute", "off", {"reroute_around_rest": False}),
+        ("blocker", "off", {"unconfirm_blocker": False}),
+        ("idle_partners", "on", {"confirm_idle_partners": True}),
+        ("rests", "off", {"rested_leave_reward": 0.0}),
+        ("search_steering", "off", {"initial_exploration_per_step": None, "patience_above_lowest": None}),
+    ],
+)
+def test_each_stage_3_part_is_switched_by_its_own_group(part, option, settings):
+    default = composed_pipeline().replan
+    switched = composed_pipeline(f"pipeline/replan/parts/{part}={option}").replan
+    assert {key: switched[key] for key in settings} == settings
+    assert any(default[key] != value for key, value in settings.items())
+    # the other knobs stay, and the settings build
+    assert {k: v for k, v in switched.items() if k not in settings} == {
+        k: v for k, v in default.items() if k not in settings
+    }
+    JointReplanSettings(**{k: v for k, v in switched.items() if not k.startswith("_")})
+
+
+def test_a_part_switched_on_without_the_search_is_refused_naming_both():
+    replan = composed_pipeline("pipeline=dcte_unassisted", "pipeline/replan/parts/reroute=on").replan
+    with pytest.raises(ValueError, match="search_areas=false: reroute_around_rest=True need") as refused:
+        JointReplanSettings(**{k: v for k, v in replan.items() if not k.startswith("_")})
+    assert "\n" not in str(refused.value) and "(pipeline/replan/parts/reroute=off)" in str(refused.value)

@@ -69,3 +69,13 @@ def test_a_changed_comment_changes_the_page(tmp_path):
     changed = config_reference.page(conf)
     assert changed != config_reference.page()
     assert "| `pipeline.max_rounds` | `31` |" in changed
+
+
+def test_a_wheel_installs_every_config_group():
+    import configparser
+
+    setup = configparser.ConfigParser()
+    setup.read(CONF_DIR.parent / "setup.cfg")
+    installed = {value.strip() for value in setup["options.data_files"].values()}
+    groups = {path.parent.relative_to(CONF_DIR.parent) for path in CONF_DIR.rglob("*.yaml")}
+    assert {f"{group}/*.yaml" for group in groups} <= installed

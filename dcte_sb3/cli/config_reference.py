@@ -33,6 +33,7 @@ PAGE = Path(__file__).resolve().parents[2] / "docs" / "configuration.md"
 #: What the page calls each group, in the page's order; other groups follow by name.
 GROUP_ORDER = ("scenario", "agent", "pipeline", "pipeline/plan_individually", "pipeline/replan")
 _COMMENT = re.compile(r"\s+#\s?")
+_PACKAGE = re.compile(r"^# @package (\S+)", re.M)
 _ROLE = re.compile(r":\w+:`(~?)([\w.]+)`")
 _PARAM = re.compile(r":param (\w+):(.*?)(?=\n\s*:\w|\Z)", re.S)
 
@@ -54,7 +55,8 @@ class Option:
     name: str
     description: str
     knobs: tuple[Knob, ...]
-    global_package: bool
+    #: the ``# @package`` its header names (``""`` for ``_global_``), ``None``: its group's
+    package: str | None
 
 
 def _one_line(text: str) -> str:
@@ -78,9 +80,11 @@ def read_yaml_knobs(text: str) -> tuple[str, list[Knob]]:
             continue
         if stripped.startswith("#"):
             comment = stripped.lstrip("#").removeprefix(" ").rstrip()
+            if comment.startswith("@package"):
+                continue
             if inline_column is not None and line.index("#") == inline_column:
                 knobs[-1] = dataclasses.replace(knobs[-1], meaning=f"{knobs[-1].meaning} {comment.strip()}")
-            elif not knobs and not stack and not comment.startswith("@package"):
+            elif not knobs and not stack:
                 description.append(comment)
             else:
                 block.append(comment.strip())
@@ -212,8 +216,9 @@ def with_structured_meanings(knobs: list[Knob]) -> list[Knob]:
 def read_option(path: Path) -> Option:
     text = path.read_text()
     description, knobs = read_yaml_knobs(text)
-    global_package = "# @package _global_" in text
-    return Option(path.stem, description, tuple(with_structured_meanings(knobs)), global_package)
+    header = _PACKAGE.search(text)
+    package = None if header is None else header[1].removeprefix("_global_")
+    return Option(path.stem, description, tuple(with_structured_meanings(knobs)), package)
 
 
 def _filled(options: dict[str, list[tuple[str, Option]]]) -> dict[str, list[tuple[str, Option]]]:
@@ -251,8 +256,19 @@ def _full_key(package: str, key: str) -> str:
 
 
 def groups(conf: Path = CONF_DIR) -> list[str]:
+    """The config groups in the page's order: ``GROUP_ORDER``, each followed by the groups nested
+    in it (``pipeline/replan/parts/...``), then the rest by name."""
     found = sorted({str(path.parent.relative_to(conf)) for path in conf.rglob("*.yaml") if path.parent != conf})
-    return [group for group in GROUP_ORDER if group in found] + [g for g in found if g not in GROUP_ORDER]
+
+    def parent(group: str) -> str | None:
+        prefixes = [entry for entry in GROUP_ORDER if group.startswith(f"{entry}/")]
+        return max(prefixes, key=len) if prefixes else None
+
+    ordered: list[str] = []
+    for group in GROUP_ORDER:
+        nested = [g for g in found if g not in GROUP_ORDER and parent(g) == group]
+        ordered += ([group] if group in found else []) + nested
+    return ordered + [group for group in found if group not in ordered]
 
 
 def _description(comment: str) -> list[str]:
@@ -296,11 +312,11 @@ set a knob by its key as listed, e.g. `dcte-run pipeline/replan=prioritized` or
 def page(conf: Path = CONF_DIR) -> str:
     """The whole reference as markdown."""
     description, knobs = read_yaml_knobs((conf / "config.yaml").read_text())
-    options = {"": [("", Option("config", description, tuple(knobs), True))]}
+    options = {"": [("", Option("config", description, tuple(knobs), ""))]}
     for group in groups(conf):
         package = group.replace("/", ".")
         options[group] = [
-            ("" if option.global_package else package, option)
+            (package if option.package is None else option.package, option)
             for option in map(read_option, sorted((conf / group).glob("*.yaml")))
         ]
     options = _filled(options)

@@ -33,6 +33,21 @@ def _default_choices(config_file) -> dict[str, str]:
     return choices
 
 
+def _stage_defaults(pipeline_name: str, choices: Mapping[str, str | None]) -> dict[str, str]:
+    """The group choices a run of ``pipeline_name`` makes by default: the pipeline's own, and
+    beneath them those of the stage options the run chose (``replan/parts/reroute: on`` from
+    ``pipeline/replan/joint_dqn.yaml``), so that only a part switched on the command line, or
+    by a stage swap the label already shows, differs."""
+    own = _default_choices(CONF_DIR / "pipeline" / f"{pipeline_name}.yaml")
+    nested: dict[str, str] = {}
+    for group, option in choices.items():
+        stage = group.removeprefix("pipeline/")
+        if group.startswith("pipeline/") and "/" not in stage and option is not None:
+            stage_file = CONF_DIR / "pipeline" / stage / f"{option}.yaml"
+            nested |= {f"{stage}/{part}": choice for part, choice in _default_choices(stage_file).items()}
+    return nested | own
+
+
 def run_variant(pipeline_name: str, choices: Mapping[str, str | None], task_overrides: Sequence[str]) -> dict[str, str]:
     """The run's choices and settings that differ from ``pipeline_name``'s defaults.
 
@@ -40,13 +55,13 @@ def run_variant(pipeline_name: str, choices: Mapping[str, str | None], task_over
     :param task_overrides: the job's command-line overrides; ``pipeline.*`` and ``agent.*``
         values count (``pipeline.replan.margin=3`` gives ``replan.margin=3``).
     """
-    stage_defaults = _default_choices(CONF_DIR / "pipeline" / f"{pipeline_name}.yaml")
+    stage_defaults = _stage_defaults(pipeline_name, choices)
     variant: dict[str, str] = {}
     for group, option in choices.items():
         if group.startswith("pipeline/") and option is not None:
             stage = group.removeprefix("pipeline/")
             if stage_defaults.get(stage) != option:
-                variant[stage] = str(option)
+                variant[stage.rpartition("/parts/")[2] or stage] = str(option)
     agent_default = _default_choices(CONF_DIR / "config.yaml").get("agent")
     if choices.get("agent") not in (None, agent_default):
         variant["agent"] = str(choices["agent"])

@@ -15,6 +15,19 @@ from typing import Any, Literal
 ConfirmedAs = Literal["reservations", "static", "both"]
 
 
+#: The knobs that need the joint search ([search]), and the part (``conf/pipeline/replan/parts/``)
+#: whose group switches each.
+SEARCH_PARTS = {
+    "alone_attempts": "alone",
+    "alone_first": "alone",
+    "reroute_around_rest": "reroute",
+    "unconfirm_blocker": "blocker",
+    "confirm_idle_partners": "idle_partners",
+    "initial_exploration_per_step": "search_steering",
+    "patience_above_lowest": "search_steering",
+}
+
+
 @dataclass(frozen=True)
 class JointReplanSettings:
     """How :func:`~dcte_sb3.pipeline.replan.replan_jointly` replans one group.
@@ -143,18 +156,17 @@ class JointReplanSettings:
         if self.retry_model is not None and not isinstance(self.retry_model, Mapping):
             raise ValueError(f"retry_model must be a mapping of model arguments or null, got {self.retry_model!r}")
         if not self.search_areas:
-            on = [f"{name}={value}" for name, value in self.search_parts().items() if value not in (None, False, 0)]
+            on = {name: value for name, value in self.search_parts().items() if value not in (None, False, 0)}
             if on:
+                parts = sorted({f"pipeline/replan/parts/{SEARCH_PARTS[name]}=off" for name in on})
                 raise ValueError(
-                    f"search_areas=false: {', '.join(on)} need(s) the joint search at solve time; turn them off"
-                    " (0, false or null) or use pipeline=dcte_unassisted"
+                    f"search_areas=false: {', '.join(f'{name}={value}' for name, value in on.items())} need(s) the"
+                    f" joint search at solve time; turn them off ({' '.join(parts)}) or use pipeline=dcte_unassisted"
                 )
 
     def search_parts(self) -> dict[str, Any]:
         """The settings of the parts that need the joint search ([search]), by name."""
-        names = ("alone_attempts", "alone_first", "reroute_around_rest", "unconfirm_blocker")
-        names += ("confirm_idle_partners", "initial_exploration_per_step", "patience_above_lowest")
-        return {name: getattr(self, name) for name in names}
+        return {name: getattr(self, name) for name in SEARCH_PARTS}
 
     def as_keywords(self) -> dict[str, Any]:
         """The settings as the keyword arguments they were built from."""
