@@ -147,13 +147,13 @@ def learns_nothing(models=None, envs=None):
 
 
 @pytest.mark.parametrize("max_areas, trainings", [(1, 0), (3, 1)], ids=["one area", "three areas"])
-def test_an_area_without_a_joint_plan_is_no_attempt(monkeypatch, max_areas, trainings):
+def test_an_area_without_a_joint_plan_is_no_attempt(max_areas, trainings):
     """At margin 0 the corridor's window has no joint env (both robots start on the conflict
     cell); at margin 1 it has a 2-step plan. One attempt goes to the first area that can train."""
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
-    context = RunContext(agent=agent(), seed=0)
+    trainer = learns_nothing(models)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
         plan,
@@ -390,7 +390,7 @@ WITHOUT_SEARCH = dict(
 
 
 @pytest.mark.parametrize("search_areas, patience", [(True, 4), (False, 2)])
-def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(monkeypatch, search_areas, patience):
+def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(search_areas, patience):
     problem, plan = corridor()
     seen = {}
 
@@ -398,10 +398,17 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
         seen.update(kwargs)
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(training, "train_on_grid", no_training)
+    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
         settings = {} if search_areas else WITHOUT_SEARCH
-        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), **settings)
+        replan_jointly(
+            problem,
+            plan,
+            (0, 1),
+            detect_conflicts(plan),
+            RunContext(trainer=trainer, agent=agent(), seed=0),
+            **settings,
+        )
     assert seen["patience"] == patience  # the agent's is 2
     assert seen["lowest_cost"] == (8 if search_areas else 4)  # the search's, or the shortest paths'
 
@@ -450,9 +457,11 @@ def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound
         raise RuntimeError("stop here")
 
     monkeypatch.setattr(search, "fewest_steps_to_success", too_large)
-    monkeypatch.setattr(training, "train_on_grid", no_training)
+    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+        replan_jointly(
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+        )
     assert seen["lowest_cost"] == 4 and seen["patience"] == 2  # the shortest paths' bound, the agent's patience
 
 
@@ -518,8 +527,10 @@ def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatc
             seen[f"goes on after check {step}"] = callback._on_step()
         return TrainingResult(model, callback.best, 2, 1, 0.0)
 
-    monkeypatch.setattr(training, "train_on_grid", judged_training)
-    replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+    trainer = judged_training
+    replan = replan_jointly(
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+    )
     attempt = replan.report.details["attempts"][0]
     assert (attempt["rested"], attempt["lowest_cost"], attempt["cost"]) == ([8, 0], 8, 8)
     # the siding is judged dearer than the loop, and the loop as cheap as any: training stops
@@ -558,9 +569,11 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
         seen["env"] = make_env()
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(training, "train_on_grid", no_training)
+    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
-        replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0))
+        replan_jointly(
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+        )
     rewards_given = seen["env"].leave_goal_rewards
     assert (None if rewards_given is None else rewards_given.tolist()) == rewards
     # held to its goal, the resting robot leaves the others to give way: no return penalty for them
@@ -575,7 +588,7 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
     [(corridor, None, 1.0), (corridor, 0.1, 0.4), (corridor, 0.5, 1.0), (resting_and_passing, 0.1, 1.0)],
     ids=["the agent's", "0.1 per step of 4", "at most the agent's", "a detour around a resting robot"],
 )
-def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(monkeypatch, case, per_step, initial):
+def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(case, per_step, initial):
     problem, plan = case()
     seen = {}
 
@@ -583,14 +596,14 @@ def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(monkeypa
         seen["model"] = make_model(env=make_env())
         raise RuntimeError("stop here")
 
-    monkeypatch.setattr(training, "train_on_grid", build_only)
+    trainer = build_only
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(
             problem,
             plan,
             (0, 1),
             detect_conflicts(plan),
-            RunContext(agent=agent(), seed=0),
+            RunContext(trainer=trainer, agent=agent(), seed=0),
             initial_exploration_per_step=per_step,
         )
     assert seen["model"].exploration_initial_eps == pytest.approx(initial)
@@ -600,7 +613,7 @@ def replan_area(problem, plan):
     return collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
 
 
-def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_without(monkeypatch):
+def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_without():
     problem, plan = resting_and_passing()
     given, returns = [], []
 
@@ -610,8 +623,8 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
         returns.append(env.return_to_start_reward)
         return TrainingResult(None, None, 100, None, 0.0)
 
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing)
-    context = RunContext(agent=agent(), seed=0)
+    trainer = learns_nothing
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, alone_attempts=0)
     assert replan.segments is None
     assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
@@ -634,7 +647,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
 ):
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
+    trainer = learns_nothing(models)
     preset = agent()
     preset.joint_retry_model = agent_section
     replan = replan_jointly(
@@ -642,7 +655,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(agent=preset, seed=0),
+        RunContext(trainer=trainer, agent=preset, seed=0),
         model={"batch_size": 16},
         retry_model=stage_retry_model,
         alone_attempts=0,
@@ -655,29 +668,39 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
     assert [a.get("retry_model") for a in replan.report.details["attempts"]] == [None, retried, retried]
 
 
-def test_without_a_retry_model_every_attempt_trains_the_same_model(monkeypatch):
+def test_without_a_retry_model_every_attempt_trains_the_same_model():
     problem, plan = corridor()
     models = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(models))
+    trainer = learns_nothing(models)
     preset = agent()
     preset.joint_retry_model = {}
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0), alone_attempts=0
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        RunContext(trainer=trainer, agent=preset, seed=0),
+        alone_attempts=0,
     )
     assert [model.gradient_steps for model in models] == [int(preset.joint_model.gradient_steps)] * 3
     assert all("retry_model" not in a for a in replan.report.details["attempts"])
 
 
 @pytest.mark.parametrize("retry_model", [{"gradient_steps": 16}, {}], ids=["with the retry model", "alone"])
-def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry_env(monkeypatch, retry_model):
+def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry_env(retry_model):
     problem, plan = corridor()
     envs = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    trainer = learns_nothing(envs=envs)
     preset = agent()
     preset.joint_retry_model = retry_model
     preset.joint_retry_env = {"terminate_on_hit": True}
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=preset, seed=0), alone_attempts=1
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        RunContext(trainer=trainer, agent=preset, seed=0),
+        alone_attempts=1,
     )
     assert replan.segments is None
     attempts = replan.report.details["attempts"]
@@ -707,13 +730,13 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
     does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
     problem, plan = corridor()
     envs = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    trainer = learns_nothing(envs=envs)
     replan = replan_jointly(
         problem,
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(agent=agent(), seed=0),
+        RunContext(trainer=trainer, agent=agent(), seed=0),
         max_attempts=max_attempts,
         alone_attempts=alone_attempts,
         seeds_per_area=1,
@@ -734,15 +757,15 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
             assert env.goal_from.tolist() == [3 - t_start + 1] and env.goals.tolist() == [[1 - row, 3 - col]]
 
 
-def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt(monkeypatch):
+def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt():
     """Two robots run a corridor head-on past one siding, which both reach at t = 3: held to the
     other's path, neither can duck into it in time, while jointly one waits for the other."""
     grid = np.array([[cell == "@" for cell in row] for row in ["@@@.@@@", ".......", "@@@@@@@"]])
     east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
     problem, plan = PlanningProblem(grid, (east[0], west[0]), (east[-1], west[-1])), Plan((east, west))
     envs = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
-    context = RunContext(agent=agent(), seed=0)
+    trainer = learns_nothing(envs=envs)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
     (attempt,) = replan.report.details["attempts"]
     assert envs == [] and replan.segments is None
@@ -858,8 +881,8 @@ def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_gr
 ):
     problem, plan = case()
     envs = []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
-    context = RunContext(agent=agent(), seed=0)
+    trainer = learns_nothing(envs=envs)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
         plan,
@@ -924,11 +947,16 @@ def no_joint_training(make_env, make_model, **kwargs):
 
 
 @pytest.mark.slow
-def test_a_robot_passing_a_resting_robots_goal_is_rerouted_through_the_other_door(monkeypatch):
+def test_a_robot_passing_a_resting_robots_goal_is_rerouted_through_the_other_door():
     problem, plan = resting_in_a_door()
-    monkeypatch.setattr(training, "train_on_grid", no_joint_training)
+    trainer = no_joint_training
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(agent=agent(), seed=0), reroute_around_rest=True
+        problem,
+        plan,
+        (0, 1),
+        detect_conflicts(plan),
+        RunContext(trainer=trainer, agent=agent(), seed=0),
+        reroute_around_rest=True,
     )
     attempt = replan.report.details["attempts"][0]
     assert attempt["rested"] == [7, 0] and attempt["resting_robots_stay"] is False
@@ -947,11 +975,11 @@ ONE_DOOR = np.array([[cell == "@" for cell in row] for row in [".......", "@.@@@
 
 
 @pytest.mark.parametrize("reroute, grid", [(False, DOORS), (True, ONE_DOOR)], ids=["off", "no other door"])
-def test_without_a_way_around_the_resting_robot_the_area_trains(monkeypatch, reroute, grid):
+def test_without_a_way_around_the_resting_robot_the_area_trains(reroute, grid):
     problem, plan = resting_in_a_door(grid)
-    monkeypatch.setattr(training, "train_on_grid", no_joint_training)
+    trainer = no_joint_training
     with pytest.raises(RuntimeError, match="the area trains"):
-        context = RunContext(agent=agent(), seed=0)
+        context = RunContext(trainer=trainer, agent=agent(), seed=0)
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, reroute_around_rest=reroute)
 
 
@@ -1053,10 +1081,10 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
     envs, searches = [], []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    trainer = learns_nothing(envs=envs)
     seek = loop.blocking_robot
     monkeypatch.setattr(loop, "blocking_robot", lambda *args: searches.append(args) or seek(*args))
-    context = RunContext(agent=agent(), seed=0)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     settings = {
         "first area": {},  # the default: the first area has no plan, which is above any steps
         "where nothing trains": {"blocker_above_steps": None},
@@ -1094,7 +1122,7 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
     problem, plan = corridor()
     conflicts = detect_conflicts(plan)
     envs, sought = [], []
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing(envs=envs))
+    trainer = learns_nothing(envs=envs)
     seek = loop.blocking_robot
 
     def blocking_robot(*args):
@@ -1103,7 +1131,7 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
         return found
 
     monkeypatch.setattr(loop, "blocking_robot", blocking_robot)
-    context = RunContext(agent=agent(), seed=0)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(
         problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=1, blocker_above_steps=above
     )
@@ -1117,10 +1145,10 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
 def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatch, deadline_after_checks):
     problem, plan = siding_taken()
     conflicts = detect_conflicts(plan)
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing())
+    trainer = learns_nothing()
     # the checks of the areas' searches, jointly and alone, before the blocking robot is sought
     areas = deadline_after_checks(10_000)
-    context = RunContext(agent=agent(), seed=0, deadline=areas)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0, deadline=areas)
     replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, unconfirm_blocker=False)
     assert areas.checked > 0
     calls = []
@@ -1133,7 +1161,7 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
         return robot
 
     monkeypatch.setattr(loop, "blocking_robot", blocking_robot)
-    context = RunContext(agent=agent(), seed=0, deadline=deadline_after_checks(areas.checked))
+    context = RunContext(trainer=trainer, agent=agent(), seed=0, deadline=deadline_after_checks(areas.checked))
     with pytest.raises(TimeLimitReached, match="reached in an exhaustive search"):
         # sought where nothing trained, after every area's searches
         replan_jointly(problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=2, blocker_above_steps=None)
@@ -1143,10 +1171,10 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
 def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):
     """A group whose trainings learned nothing fails as before: its areas held plans."""
     problem, plan = corridor()
-    monkeypatch.setattr(training, "train_on_grid", learns_nothing())
+    trainer = learns_nothing()
     looked = []
     monkeypatch.setattr(loop, "blocking_robot", lambda *args: looked.append(args) or (2, 1))
-    context = RunContext(agent=agent(), seed=0)
+    context = RunContext(trainer=trainer, agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=1, max_areas=1)
     assert replan.segments is None and not looked and "unconfirmed_blocker" not in replan.report.details
 

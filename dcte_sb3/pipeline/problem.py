@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig
@@ -54,6 +56,9 @@ class RunContext:
     progress_bar: bool = False
     cache: StageCache | None = None
     deadline: Deadline | None = None
+    #: what trains stage 3's attempts, with :func:`~dcte_sb3.rl.training.train_on_grid`'s
+    #: arguments (``None``: that function); a test gives a fake one instead of patching it
+    trainer: Callable[..., Any] | None = None
 
     def check_deadline(self, where: str) -> None:
         if self.deadline is not None:

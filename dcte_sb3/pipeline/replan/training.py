@@ -48,7 +48,7 @@ def train_attempt(training: Training, context: RunContext) -> tuple[TrainingResu
     ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
     agent, name = training.agent, training.name
     try:
-        result = train_on_grid(
+        result = (context.trainer or train_on_grid)(
             training.make_env,
             training.make_model,
             total_timesteps=joint_budget(int(agent.joint_timesteps), training.area),
