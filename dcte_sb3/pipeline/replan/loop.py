@@ -152,7 +152,19 @@ class GroupReplanning:
     areas: list[CollisionArea] = field(default_factory=list)
 
     @classmethod
-    def start(cls, problem, plan, cluster, conflicts, context, round_name, replanned, knobs) -> GroupReplanning:
+    def start(
+        cls,
+        problem: PlanningProblem,
+        plan: Plan,
+        cluster: Sequence[int],
+        conflicts: Sequence[Conflict],
+        context: RunContext,
+        round_name: str,
+        replanned: Collection[int] | None,
+        knobs: dict[str, Any],
+    ) -> GroupReplanning:
+        """The group before its first attempt: its settings built (a bad knob refused), its
+        agents, the partners left out of the confirmed paths and those held to theirs."""
         settings = JointReplanSettings(**knobs)
         assists = AssistLog(stage3_assists(context.agent, **settings.as_keywords()))
         details: dict[str, Any] = {
