@@ -42,7 +42,7 @@ def shortest_path(blocked: np.ndarray, start: Cell, goal: Cell) -> Path | None:
     return tuple(path)
 
 
-def space_time_astar(
+def space_time_astar(  # noqa: C901 (the search's inner loop, kept in one piece for speed)
     blocked: np.ndarray,
     start: Cell,
     goal: Cell,

@@ -101,7 +101,7 @@ class Scenario:
         }
 
 
-def make_scenario(
+def make_scenario(  # noqa: C901 (one check per kind of bad input, each with its own message)
     grid: object,
     robots: Iterable[tuple[Cell, Cell]] | Iterable[Robot],
     *,
