@@ -9,7 +9,8 @@ The package in layers, each importing only those above it:
   attempt's training, train-ahead, the stage report;
 - :mod:`.parts`: the heuristics, one module each (the blocking robot, a robot alone, ways round
   resting robots, idle partners held, rest rewards);
-- :mod:`.loop`: :func:`replan_jointly`, the loop over attempts that calls them;
+- :mod:`.attempt`: one attempt from its area to its outcome, calling the parts;
+- :mod:`.loop`: :func:`replan_jointly`, the loop over attempts, and its state;
 - :mod:`.prioritized`: :func:`replan_prioritized`, the classical alternative.
 
 The names below are the stage's interface; ``conf/pipeline/replan/*.yaml`` build them from here.

@@ -17,7 +17,8 @@ from dcte_sb3.pipeline.replan.area import segment_cost, window_env
 from dcte_sb3.pipeline.replan.settings import ConfirmedAs
 
 if TYPE_CHECKING:  # the loop's state, which imports this part
-    from dcte_sb3.pipeline.replan.loop import Attempt, GroupReplanning
+    from dcte_sb3.pipeline.replan.attempt import Attempt
+    from dcte_sb3.pipeline.replan.loop import GroupReplanning
 from dcte_sb3.pipeline.replan.search import searched_plan
 
 

@@ -20,7 +20,8 @@ from dcte_sb3.pipeline.splice import splice_paths
 from dcte_sb3.world.grid import UNREACHABLE, Cell, distance_map
 
 if TYPE_CHECKING:  # the loop's state, which imports this part
-    from dcte_sb3.pipeline.replan.loop import Attempt, GroupReplanning
+    from dcte_sb3.pipeline.replan.attempt import Attempt
+    from dcte_sb3.pipeline.replan.loop import GroupReplanning
 
 
 @dataclass(frozen=True)
