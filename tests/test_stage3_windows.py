@@ -152,8 +152,7 @@ def test_an_area_without_a_joint_plan_is_no_attempt(max_areas, trainings):
     cell); at margin 1 it has a 2-step plan. One attempt goes to the first area that can train."""
     problem, plan = corridor()
     models = []
-    trainer = learns_nothing(models)
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(models), agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
         plan,
@@ -398,7 +397,6 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
         seen.update(kwargs)
         raise RuntimeError("stop here")
 
-    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
         settings = {} if search_areas else WITHOUT_SEARCH
         replan_jointly(
@@ -406,7 +404,7 @@ def test_a_training_whose_area_has_a_known_lowest_cost_gets_the_longer_patience(
             plan,
             (0, 1),
             detect_conflicts(plan),
-            RunContext(trainer=trainer, agent=agent(), seed=0),
+            RunContext(trainer=no_training, agent=agent(), seed=0),
             **settings,
         )
     assert seen["patience"] == patience  # the agent's is 2
@@ -457,10 +455,9 @@ def test_an_area_too_large_to_search_is_trained_on_with_the_shortest_paths_bound
         raise RuntimeError("stop here")
 
     monkeypatch.setattr(search, "fewest_steps_to_success", too_large)
-    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(
-            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=no_training, agent=agent(), seed=0)
         )
     assert seen["lowest_cost"] == 4 and seen["patience"] == 2  # the shortest paths' bound, the agent's patience
 
@@ -527,9 +524,8 @@ def test_stage3_judges_an_area_with_a_resting_robot_by_the_whole_plan(monkeypatc
             seen[f"goes on after check {step}"] = callback._on_step()
         return TrainingResult(model, callback.best, 2, 1, 0.0)
 
-    trainer = judged_training
     replan = replan_jointly(
-        problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+        problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=judged_training, agent=agent(), seed=0)
     )
     attempt = replan.report.details["attempts"][0]
     assert (attempt["rested"], attempt["lowest_cost"], attempt["cost"]) == ([8, 0], 8, 8)
@@ -569,10 +565,9 @@ def test_stepping_off_a_rested_goal_is_held_against_the_learner_only_where_no_pl
         seen["env"] = make_env()
         raise RuntimeError("stop here")
 
-    trainer = no_training
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(
-            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=trainer, agent=agent(), seed=0)
+            problem, plan, (0, 1), detect_conflicts(plan), RunContext(trainer=no_training, agent=agent(), seed=0)
         )
     rewards_given = seen["env"].leave_goal_rewards
     assert (None if rewards_given is None else rewards_given.tolist()) == rewards
@@ -596,14 +591,13 @@ def test_an_attempt_explores_from_a_rate_set_by_its_areas_shortest_plan(case, pe
         seen["model"] = make_model(env=make_env())
         raise RuntimeError("stop here")
 
-    trainer = build_only
     with pytest.raises(RuntimeError, match="stop here"):
         replan_jointly(
             problem,
             plan,
             (0, 1),
             detect_conflicts(plan),
-            RunContext(trainer=trainer, agent=agent(), seed=0),
+            RunContext(trainer=build_only, agent=agent(), seed=0),
             initial_exploration_per_step=per_step,
         )
     assert seen["model"].exploration_initial_eps == pytest.approx(initial)
@@ -623,8 +617,7 @@ def test_after_an_attempt_with_the_leave_reward_learns_nothing_the_next_goes_wit
         returns.append(env.return_to_start_reward)
         return TrainingResult(None, None, 100, None, 0.0)
 
-    trainer = learns_nothing
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing, agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, alone_attempts=0)
     assert replan.segments is None
     assert given == [[-3.0, 0.0], None, None]  # a plan that steps off is better than none
@@ -647,7 +640,6 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
 ):
     problem, plan = corridor()
     models = []
-    trainer = learns_nothing(models)
     preset = agent()
     preset.joint_retry_model = agent_section
     replan = replan_jointly(
@@ -655,7 +647,7 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(trainer=trainer, agent=preset, seed=0),
+        RunContext(trainer=learns_nothing(models), agent=preset, seed=0),
         model={"batch_size": 16},
         retry_model=stage_retry_model,
         alone_attempts=0,
@@ -671,7 +663,6 @@ def test_the_attempts_after_a_training_that_learned_nothing_use_the_retry_model(
 def test_without_a_retry_model_every_attempt_trains_the_same_model():
     problem, plan = corridor()
     models = []
-    trainer = learns_nothing(models)
     preset = agent()
     preset.joint_retry_model = {}
     replan = replan_jointly(
@@ -679,7 +670,7 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model():
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(trainer=trainer, agent=preset, seed=0),
+        RunContext(trainer=learns_nothing(models), agent=preset, seed=0),
         alone_attempts=0,
     )
     assert [model.gradient_steps for model in models] == [int(preset.joint_model.gradient_steps)] * 3
@@ -690,7 +681,6 @@ def test_without_a_retry_model_every_attempt_trains_the_same_model():
 def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry_env(retry_model):
     problem, plan = corridor()
     envs = []
-    trainer = learns_nothing(envs=envs)
     preset = agent()
     preset.joint_retry_model = retry_model
     preset.joint_retry_env = {"terminate_on_hit": True}
@@ -699,7 +689,7 @@ def test_the_joint_attempts_after_a_training_that_learned_nothing_take_the_retry
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(trainer=trainer, agent=preset, seed=0),
+        RunContext(trainer=learns_nothing(envs=envs), agent=preset, seed=0),
         alone_attempts=1,
     )
     assert replan.segments is None
@@ -730,13 +720,12 @@ def test_once_the_joint_trainings_are_spent_the_robot_with_a_plan_alone_replans_
     does, with robot 2 held to its path: into the siding and back once robot 2 has passed."""
     problem, plan = corridor()
     envs = []
-    trainer = learns_nothing(envs=envs)
     replan = replan_jointly(
         problem,
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(trainer=trainer, agent=agent(), seed=0),
+        RunContext(trainer=learns_nothing(envs=envs), agent=agent(), seed=0),
         max_attempts=max_attempts,
         alone_attempts=alone_attempts,
         seeds_per_area=1,
@@ -764,8 +753,7 @@ def test_an_area_where_no_robot_has_a_plan_alone_is_no_attempt():
     east, west = tuple((1, col) for col in range(7)), tuple((1, col) for col in range(6, -1, -1))
     problem, plan = PlanningProblem(grid, (east[0], west[0]), (east[-1], west[-1])), Plan((east, west))
     envs = []
-    trainer = learns_nothing(envs=envs)
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(envs=envs), agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=0, max_areas=1)
     (attempt,) = replan.report.details["attempts"]
     assert envs == [] and replan.segments is None
@@ -881,8 +869,7 @@ def test_alone_first_trains_one_robot_first_where_its_plan_is_as_cheap_as_the_gr
 ):
     problem, plan = case()
     envs = []
-    trainer = learns_nothing(envs=envs)
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(envs=envs), agent=agent(), seed=0)
     replan = replan_jointly(
         problem,
         plan,
@@ -949,13 +936,12 @@ def no_joint_training(make_env, make_model, **kwargs):
 @pytest.mark.slow
 def test_a_robot_passing_a_resting_robots_goal_is_rerouted_through_the_other_door():
     problem, plan = resting_in_a_door()
-    trainer = no_joint_training
     replan = replan_jointly(
         problem,
         plan,
         (0, 1),
         detect_conflicts(plan),
-        RunContext(trainer=trainer, agent=agent(), seed=0),
+        RunContext(trainer=no_joint_training, agent=agent(), seed=0),
         reroute_around_rest=True,
     )
     attempt = replan.report.details["attempts"][0]
@@ -977,9 +963,8 @@ ONE_DOOR = np.array([[cell == "@" for cell in row] for row in [".......", "@.@@@
 @pytest.mark.parametrize("reroute, grid", [(False, DOORS), (True, ONE_DOOR)], ids=["off", "no other door"])
 def test_without_a_way_around_the_resting_robot_the_area_trains(reroute, grid):
     problem, plan = resting_in_a_door(grid)
-    trainer = no_joint_training
     with pytest.raises(RuntimeError, match="the area trains"):
-        context = RunContext(trainer=trainer, agent=agent(), seed=0)
+        context = RunContext(trainer=no_joint_training, agent=agent(), seed=0)
         replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, reroute_around_rest=reroute)
 
 
@@ -1081,10 +1066,9 @@ def test_a_robot_whose_confirmed_path_leaves_no_plan_anywhere_is_left_out(monkey
     conflicts = detect_conflicts(plan)
     assert {c.robots for c in conflicts} == {(0, 1)}  # robot 3 is no partner
     envs, searches = [], []
-    trainer = learns_nothing(envs=envs)
     seek = loop.blocking_robot
     monkeypatch.setattr(loop, "blocking_robot", lambda *args: searches.append(args) or seek(*args))
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(envs=envs), agent=agent(), seed=0)
     settings = {
         "first area": {},  # the default: the first area has no plan, which is above any steps
         "where nothing trains": {"blocker_above_steps": None},
@@ -1122,7 +1106,6 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
     problem, plan = corridor()
     conflicts = detect_conflicts(plan)
     envs, sought = [], []
-    trainer = learns_nothing(envs=envs)
     seek = loop.blocking_robot
 
     def blocking_robot(*args):
@@ -1131,7 +1114,7 @@ def test_a_robot_is_left_out_of_the_first_area_only_if_that_shortens_a_plan_abov
         return found
 
     monkeypatch.setattr(loop, "blocking_robot", blocking_robot)
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(envs=envs), agent=agent(), seed=0)
     replan = replan_jointly(
         problem, plan, (0, 1), conflicts, context, max_attempts=1, max_areas=1, blocker_above_steps=above
     )
@@ -1171,10 +1154,9 @@ def test_the_search_for_the_blocking_robot_keeps_to_the_runs_deadline(monkeypatc
 def test_a_robot_that_leaves_no_plan_anywhere_is_looked_for_only_where_nothing_trained(monkeypatch):
     """A group whose trainings learned nothing fails as before: its areas held plans."""
     problem, plan = corridor()
-    trainer = learns_nothing()
     looked = []
     monkeypatch.setattr(loop, "blocking_robot", lambda *args: looked.append(args) or (2, 1))
-    context = RunContext(trainer=trainer, agent=agent(), seed=0)
+    context = RunContext(trainer=learns_nothing(), agent=agent(), seed=0)
     replan = replan_jointly(problem, plan, (0, 1), detect_conflicts(plan), context, max_attempts=1, max_areas=1)
     assert replan.segments is None and not looked and "unconfirmed_blocker" not in replan.report.details
 
