@@ -6,14 +6,15 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import default_sigint
 
 from dcte_sb3.baselines.cbs import conflict_based_search
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
 from dcte_sb3.tracker import PybulletTracker, WaypointController, track_plan
 from dcte_sb3.tracker.limo import AXLE_FRICTION_SCALE
 from dcte_sb3.world import ObstacleEvent, scenario_from_dict
@@ -307,7 +308,13 @@ def test_dcte_track_interrupted_writes_nothing(result_file):
     process = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint
     )
-    time.sleep(4)  # imports done, tracking at the paper's 0.02 m/s takes minutes
+    # Tracking at the paper's 0.02 m/s takes minutes: interrupt it once pybullet is loaded (a
+    # fixed sleep raced the imports on a loaded machine, and a signal during them is no test).
+    maps = Path(f"/proc/{process.pid}/maps")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None and "pybullet" not in maps.read_text():
+        time.sleep(0.2)
+    time.sleep(1)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130 and "interrupted" in stderr and "Traceback" not in stderr

@@ -1,0 +1,179 @@
+"""Stage work as Ray tasks (``workers=ray``): stage 1's robots and stage 3's groups of a round.
+
+Ray is imported only when a run with these workers first sends work (``pip install
+'dcte_sb3[ray]'``). ``address`` is ``None`` for a Ray started in this process (``num_cpus`` CPUs,
+default all), ``"auto"`` to join the cluster this machine belongs to, or a ``ray://host:port``
+URL. The nodes need the same dcte_sb3 installed.
+
+Files: a task writes its models and TensorBoard files to the run directory's path on its node.
+When that node shares the run directory with this one (a local Ray, or a cluster on a shared
+file system) they are in place already; otherwise the task sends back every file it wrote there,
+and this process writes them into the run directory. A marker file that this process writes into
+the run directory, with a token of its own, tells a task which case it is in.
+
+Ctrl-C, SIGTERM and the run's time limit stop the remote tasks: a local Ray that the run started
+is shut down with them when the run ends, and on a cluster they are cancelled
+(``ray.cancel(force=True)``).
+Seeds are per robot and per group, and each task runs one torch thread, so a seed gives the same
+paths here as with ``workers=local``.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import signal
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dcte_sb3.runtime.workers import Job, Result
+
+MARKER = ".ray_run_dir"
+
+
+def call_and_collect(
+    function: Callable[[Job], Result], job: Job, output_dir: str | None, token: str | None
+) -> tuple[Result, dict[str, bytes]]:
+    """What a Ray task runs: ``function(job)``, then the files it wrote under ``output_dir``
+    (relative path -> bytes) when this node does not share that directory with the driver."""
+    import torch as th
+
+    th.set_num_threads(1)
+    started = time.time()
+    result = function(job)
+    if output_dir is None or _shares_run_dir(Path(output_dir), token):
+        return result, {}
+    root = Path(output_dir)
+    written = {}
+    for path in root.rglob("*"):
+        # one second of slack: some file systems keep modification times to the second
+        if path.is_file() and path.name != MARKER and path.stat().st_mtime >= started - 1.0:
+            written[str(path.relative_to(root))] = path.read_bytes()
+    return result, written
+
+
+def _shares_run_dir(output_dir: Path, token: str | None) -> bool:
+    try:
+        return token is not None and (output_dir / MARKER).read_text() == token
+    except OSError:
+        return False
+
+
+@dataclass
+class RayWorkers:
+    """Stage work as Ray tasks; see the module docstring.
+
+    :param address: ``None`` (a local Ray), ``"auto"`` or a ``ray://`` URL.
+    :param num_cpus_per_task: CPUs Ray reserves for each task (each runs one torch thread).
+    :param num_cpus: CPUs of a local Ray (``None``: all); ignored when joining a cluster.
+    :param max_in_flight: tasks submitted at once (``None``: all of them, and Ray queues them).
+    :param name: the workers' label in ``result.json``.
+    """
+
+    address: str | None = None
+    num_cpus_per_task: float = 1.0
+    num_cpus: int | None = None
+    max_in_flight: int | None = None
+    name: str = "ray"
+    _started_ray: bool = field(default=False, init=False, repr=False)
+    _token: str = field(default_factory=lambda: secrets.token_hex(16), init=False, repr=False)
+    _markers: set[Path] = field(default_factory=set, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.address is not None and self.address != "auto" and not str(self.address).startswith("ray://"):
+            raise ValueError(f"workers.address must be null, auto or a ray:// URL, got {self.address!r}")
+        if not self.num_cpus_per_task > 0:
+            raise ValueError(f"workers.num_cpus_per_task must be positive, got {self.num_cpus_per_task}")
+        for key in ("num_cpus", "max_in_flight"):
+            value = getattr(self, key)
+            if value is not None and int(value) < 1:
+                raise ValueError(f"workers.{key} must be at least 1 or null, got {value}")
+
+    @property
+    def runs_in_process(self) -> bool:
+        return False
+
+    def _ray(self):
+        try:
+            import ray
+        except ImportError:
+            raise RuntimeError("workers=ray needs Ray: pip install 'dcte_sb3[ray]'") from None
+        if not ray.is_initialized():
+            options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
+            if self.address is None:
+                options["num_cpus"] = self.num_cpus
+            # ray.init installs its own SIGTERM handler, which exits at once; the run's handler
+            # must stay, so that SIGTERM cancels the tasks and records an interrupted run.
+            handlers = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
+            ray.init(address=self.address, **options)
+            for number, handler in handlers.items():
+                signal.signal(number, handler)
+            self._started_ray = True
+        return ray
+
+    def run(
+        self,
+        function: Callable[[Job], Result],
+        jobs: Sequence[Job],
+        finished: Callable[[Job, Result], None],
+        output_dir: Path | None = None,
+    ) -> None:
+        if not jobs:
+            return
+        ray = self._ray()
+        if output_dir is not None:
+            output_dir.mkdir(parents=True, exist_ok=True)
+            (output_dir / MARKER).write_text(self._token)
+            self._markers.add(output_dir / MARKER)
+        task = ray.remote(num_cpus=self.num_cpus_per_task, max_retries=0)(call_and_collect)
+        queue = list(jobs)
+        running: dict[Any, Job] = {}
+        limit = len(queue) if self.max_in_flight is None else int(self.max_in_flight)
+        directory = None if output_dir is None else str(output_dir)
+        try:
+            while queue or running:
+                while queue and len(running) < limit:
+                    job = queue.pop(0)
+                    running[task.remote(function, job, directory, self._token)] = job
+                done, _ = ray.wait(list(running), num_returns=1)
+                for ref in done:
+                    job = running.pop(ref)
+                    try:
+                        result, files = ray.get(ref)
+                    except ray.exceptions.RayTaskError as error:
+                        # the job's own exception (a time limit, a bad input), as local workers raise it
+                        raise error.cause from None
+                    if output_dir is not None:
+                        _write_files(output_dir, files)
+                    finished(job, result)
+        except BaseException:
+            # A local Ray that this run started stops its tasks when close() shuts it down.
+            # Cancelling them as well races with a task that finishes at that moment, a Ray bug
+            # that aborts the driver before its exit status (ray-project/ray#54798); tasks on a
+            # cluster outlive the driver, so there they are cancelled.
+            if not (self._started_ray and self.address is None):
+                for ref in running:
+                    ray.cancel(ref, force=True)
+            raise
+
+    def close(self) -> None:
+        for marker in self._markers:
+            marker.unlink(missing_ok=True)
+        self._markers.clear()
+        if self._started_ray:
+            import ray
+
+            ray.shutdown()
+            self._started_ray = False
+
+
+def _write_files(root: Path, files: dict[str, bytes]) -> None:
+    for relative, content in files.items():
+        target = root / relative
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(target.name + ".partial")
+        partial.write_bytes(content)
+        os.replace(partial, target)

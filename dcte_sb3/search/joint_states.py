@@ -1,0 +1,340 @@
+"""Exhaustive search over a grid env's joint states.
+
+* :func:`shortest_solution` steps the env itself: the reference a learned joint plan is measured
+  against on small windows (benchmarks/stage3_windows.py, tests);
+* :func:`fewest_steps_to_success` is the same breadth-first search over whole layers of joint
+  states in numpy, fast enough for stage 3 to ask, before it trains on a window, whether the
+  window holds any joint plan at all (tested against :func:`shortest_solution`);
+* :func:`lowest_sum_of_costs` is the lowest sum of costs any such plan can have, by which stage 3
+  knows when a learned plan cannot improve any more;
+* :func:`is_valid_joint_plan` and :func:`colliding_steps` check a given plan by the same rules.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dcte_sb3.deadline import Deadline
+from dcte_sb3.envs.grid_world import GridWorldEnv
+from dcte_sb3.envs.reservations import FREE
+from dcte_sb3.world.grid import MOVES
+
+#: States one step of a search may hold before it gives up.
+DEFAULT_MAX_STATES = 200_000
+# Transitions (states x joint actions) expanded at once: bounds a search's memory to some tens of MB.
+_CHUNK_TRANSITIONS = 1_000_000
+
+
+class SearchLimitReached(RuntimeError):
+    """The search would need more joint states than it was allowed: it decided nothing."""
+
+
+def shortest_solution(env: GridWorldEnv) -> list[int] | None:
+    """The fewest actions that take ``env`` from its reset state to success with no collision
+    on the way (what a learned greedy rollout must do to count as solved), by breadth-first
+    search over positions, arrivals and the clock; ``None`` when none exists within the env's
+    ``max_episode_steps``. The search steps the env itself, so its dynamics, reservations and
+    options are exactly the learner's. Meant for windows of a few robots and cells."""
+    env.reset(seed=0)
+    start = (env.positions.tobytes(), env.at_goal.tobytes(), 0)
+    came_from: dict[tuple, tuple | None] = {start: None}
+    frontier = deque([start])
+    while frontier:
+        state = frontier.popleft()
+        positions, at_goal, steps = state
+        if steps >= env.max_episode_steps:
+            continue
+        for action in range(int(env.action_space.n)):
+            env._restore(np.frombuffer(positions, dtype=np.int64), np.frombuffer(at_goal, dtype=bool), steps)
+            _, _, _, _, info = env.step(action)
+            if np.any(info["collided"]):
+                continue
+            reached = (env.positions.tobytes(), env.at_goal.tobytes(), steps + 1)
+            if reached in came_from:
+                continue
+            came_from[reached] = (state, action)
+            if info["is_success"]:
+                actions = []
+                while came_from[reached] is not None:
+                    reached, action = came_from[reached]
+                    actions.append(action)
+                return actions[::-1]
+            frontier.append(reached)
+    return None
+
+
+def fewest_steps_to_success(
+    env: GridWorldEnv, max_states: int = DEFAULT_MAX_STATES, deadline: Deadline | None = None
+) -> int | None:
+    """The fewest steps from ``env``'s reset state to success with no collision on the way, as
+    :func:`shortest_solution` counts them, or ``None`` when no such plan exists within the env's
+    ``max_episode_steps``: a proof that no learner can solve the env.
+
+    It expands the set of joint states reachable at each step with every joint action at once,
+    with the env's rules (walls and static reserved cells, robots sharing or swapping cells,
+    vertex and swap conflicts with the reservations, robots parked on their goals). Once the
+    reservations no longer change, stopping is always allowed, so the sets only grow; a set that
+    stops growing there is final and the search ends early with ``None``.
+
+    :param max_states: most joint states a step's set may hold.
+    :param deadline: the run's time limit, checked before each chunk of states is expanded.
+    :raises SearchLimitReached: when a set would hold more.
+    :raises ~dcte_sb3.deadline.TimeLimitReached: past ``deadline``.
+    """
+    rules = _JointRules.of(env)
+    states = rules.starts[None, :]
+    if rules.done(states, env.start_time).all():
+        return 0
+    for elapsed in range(env.max_episode_steps):
+        t = env.start_time + elapsed
+        reached = []
+        for first in range(0, len(states), rules.chunk):
+            _check(deadline)
+            ok, new = rules.transitions(states[first : first + rules.chunk], t)
+            reached.append(new[ok])
+        following = _unique_rows(np.concatenate(reached))
+        if rules.done(following, t + 1).any():
+            return elapsed + 1
+        if len(following) > max_states:
+            raise SearchLimitReached(f"more than {max_states} joint states {elapsed + 1} steps in")
+        # From the second step on, every state arrived past its reserved cells, so stopping is
+        # allowed from it once the layers no longer change.
+        if len(following) == 0 or (elapsed > 0 and t >= rules.static_from and len(following) == len(states)):
+            return None
+        states = following
+    return None
+
+
+def lowest_sum_of_costs(
+    env: GridWorldEnv,
+    max_states: int = DEFAULT_MAX_STATES,
+    rested: Sequence[int] = (),
+    deadline: Deadline | None = None,
+) -> int | None:
+    """The lowest sum of costs of a collision-free plan to success in ``env``, as
+    :attr:`~dcte_sb3.rl.callbacks.GreedyRollout.cost` counts a rollout's (each robot's cost is the
+    step from which it stays on its goal, plus ``rested[i]`` if robot i starts on its goal and
+    leaves it; the episode ends when all robots are on their goals at once), or ``None`` when no
+    plan exists within ``max_episode_steps``.
+
+    Dynamic programming over the steps: a state is the robots' cells plus the set of robots
+    that stay on their goals from now on (a robot on its goal may join it, and then stops for
+    good); every other robot pays 1 per step. Per state only the cheapest way there is kept,
+    since what a state costs from then on does not depend on how it was reached, and states
+    that cannot beat the best plan found (cost so far plus each robot's distance to its goal)
+    are dropped. Slower than :func:`fewest_steps_to_success` (up to ``2 ** n_robots`` states per
+    cell tuple, and no early end without a plan): ask that one first whether a plan exists.
+
+    :param max_states: most states a step's set may hold.
+    :param rested: per robot, steps it has already rested on its goal (see ``GreedyRollout``).
+    :param deadline: the run's time limit, checked before each chunk of states is expanded.
+    :raises SearchLimitReached: when a set would hold more.
+    :raises ~dcte_sb3.deadline.TimeLimitReached: past ``deadline``.
+    """
+    rules = _JointRules.of(env)
+    if rules.done(rules.starts[None, :], env.start_time).all():
+        return 0
+    zero = np.zeros(1, dtype=np.int64)
+    states, staying, cost = _may_stay(rules, rules.starts[None, :], zero, zero)
+    if len(rested):
+        # a robot on its goal at the start that does not stay there from now on leaves it
+        on_goal = (rules.starts == rules.goals) & (np.asarray(rested, dtype=np.int64) > 0)
+        for robot in np.nonzero(on_goal)[0]:
+            cost = cost + np.where(staying & (1 << int(robot)), 0, int(rested[robot]))
+    best: int | None = None
+    for elapsed in range(env.max_episode_steps):
+        t = env.start_time + elapsed
+        chunks = [slice(first, first + rules.chunk) for first in range(0, len(states), rules.chunk)]
+        parts = []
+        for c in chunks:
+            _check(deadline)
+            parts.append(_costed_successors(rules, states[c], staying[c], cost[c], t))
+        states, staying, cost = (np.concatenate([part[n] for part in parts]) for n in range(3))
+        done = rules.done(states, t + 1)
+        if done.any():
+            lowest = int(cost[done].min())
+            best = lowest if best is None else min(best, lowest)
+        # the episode ends once every robot is on its goal: such states go no further
+        states, staying, cost = _may_stay(rules, states[~done], staying[~done], cost[~done])
+        states, staying, cost = _cheapest(states, staying, cost)
+        if best is not None:
+            hopeful = cost + rules.remaining(states, staying) < best
+            states, staying, cost = states[hopeful], staying[hopeful], cost[hopeful]
+        if len(states) == 0:
+            break
+        if len(states) > max_states:
+            raise SearchLimitReached(f"more than {max_states} states {elapsed + 1} steps in")
+    return best
+
+
+def is_valid_joint_plan(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> bool:
+    """Whether ``positions[t][i]`` (robot i's ``(row, col)`` at step t, from ``env``'s reset
+    state) is an episode ``env`` could play: within its step limit, a stop or one move per robot
+    and step, no collision (:func:`colliding_steps`), and success at the last step and not before."""
+    cells = np.asarray(positions, dtype=np.int64)
+    if cells.ndim != 3 or not 2 <= len(cells) <= env.max_episode_steps + 1 or cells.shape[1:] != (env.n_robots, 2):
+        return False
+    if not (cells[0] == env.starts).all() or ((cells < 0) | (cells >= env.grid.shape)).any():
+        return False
+    counts = env.start_time + np.arange(len(cells))[:, None] >= env.goal_from
+    done = ((cells == env.goals).all(axis=2) & counts).all(axis=1)
+    return bool(done[-1] and not done[:-1].any() and not colliding_steps(env, cells).any())
+
+
+def colliding_steps(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> np.ndarray:
+    """For each step of ``positions`` (cells in the grid, one row per step, from the env's
+    ``start_time``): whether the env would not take its robots there without a collision: a
+    move that is no action of the env, a wall or static reserved cell, two robots sharing or
+    swapping cells, a reserved cell or a swap with its holder, or a robot parked on its goal
+    that moves. All steps at once, with the rules :func:`fewest_steps_to_success` expands by."""
+    cells = np.asarray(positions, dtype=np.int64)
+    rules = _JointRules.of(env)
+    flat = (cells[..., 0] + 1) * (env.grid.shape[1] + 2) + cells[..., 1] + 1
+    old, new = flat[:-1], flat[1:]
+    step = np.abs(cells[1:] - cells[:-1]).sum(axis=2)
+    bad = (step > 1) | rules.walls[new]
+    if not (rules.offsets == 0).any(axis=0).all():
+        bad |= step == 0  # an env without a stop action
+    if rules.park_at_goal:
+        parked = env.start_time + np.arange(len(old))[:, None] >= rules.goal_from
+        bad |= (old == rules.goals) & parked & (new != old)
+    colliding = bad.any(axis=1)
+    for i in range(env.n_robots):
+        for j in range(i + 1, env.n_robots):
+            colliding |= (new[:, i] == new[:, j]) | ((new[:, i] == old[:, j]) & (new[:, j] == old[:, i]))
+    if rules.layers is not None:
+        t = env.start_time + np.arange(len(old))
+        now = rules.layers[np.minimum(t, len(rules.layers) - 1)]
+        then = rules.layers[np.minimum(t + 1, len(rules.layers) - 1)]
+        rows = np.arange(len(old))[:, None]
+        holder = now[rows, new]
+        colliding |= (then[rows, new] != FREE).any(axis=1)
+        colliding |= ((new != old) & (holder != FREE) & (holder == then[rows, old])).any(axis=1)
+    return colliding
+
+
+@dataclass(frozen=True)
+class _JointRules:
+    """An env's rules over flat indices into its grid padded by one cell of wall, so that a move
+    off the map is a wall lookup like any other."""
+
+    walls: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    offsets: np.ndarray  # (joint actions, robots): each robot's step in flat indices
+    park_at_goal: bool
+    goal_from: np.ndarray  # per robot, the first step its goal counts (``GridWorldEnv.goal_from``)
+    layers: np.ndarray | None  # the reservations' holders, one flat row per step
+    distances: np.ndarray  # (robots, cells): each robot's distance to its goal
+    chunk: int  # states expanded at once
+
+    @classmethod
+    def of(cls, env: GridWorldEnv) -> _JointRules:
+        width = env.grid.shape[1] + 2
+        moves = np.array([env.robot_moves(action) for action in range(int(env.action_space.n))])
+        layers = None
+        if env.reservations is not None:
+            layers = np.pad(env.reservations.holder, ((0, 0), (1, 1), (1, 1)), constant_values=FREE)
+            layers = layers.reshape(len(layers), -1)
+        # cells a robot cannot reach its goal from (-1) count 0: still a lower bound
+        distances = np.pad(np.maximum(env._distances, 0), ((0, 0), (1, 1), (1, 1))).reshape(env.n_robots, -1)
+        return cls(
+            walls=env._walls.ravel(),
+            starts=(env.starts[:, 0] + 1) * width + env.starts[:, 1] + 1,
+            goals=(env.goals[:, 0] + 1) * width + env.goals[:, 1] + 1,
+            offsets=MOVES[moves, 0] * width + MOVES[moves, 1],
+            park_at_goal=env.park_at_goal,
+            goal_from=env.goal_from.copy(),
+            layers=layers,
+            distances=distances,
+            chunk=max(1, _CHUNK_TRANSITIONS // len(moves)),
+        )
+
+    @property
+    def static_from(self) -> int:
+        """The first step (the env's clock, like the reservations) from which no layer changes."""
+        return 0 if self.layers is None else len(self.layers) - 1
+
+    def done(self, states: np.ndarray, t: int) -> np.ndarray:
+        """Which states at step ``t`` have every robot on its goal, where it counts by then."""
+        return ((states == self.goals) & (t >= self.goal_from)).all(axis=1)
+
+    def transitions(self, states: np.ndarray, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """``new[s, a]``: the cells that joint action a takes state s to in the step from ``t``;
+        ``ok[s, a]``: whether it gets there with no collision."""
+        old = np.broadcast_to(states[:, None, :], (len(states), len(self.offsets), states.shape[1]))
+        # robots parked on their goals do not move, whatever their action says; on a final goal
+        # before it counts a robot cannot have parked (it would have met the reservation there)
+        if self.park_at_goal:
+            moving = (states != self.goals) | (t < self.goal_from)
+        else:
+            moving = np.ones_like(states, dtype=bool)
+        new = old + self.offsets[None] * moving[:, None, :]
+        ok = ~self.walls[new].any(axis=2)
+        n_robots = states.shape[1]
+        for i in range(n_robots):
+            for j in range(i + 1, n_robots):
+                ok &= new[..., i] != new[..., j]
+                ok &= ~((new[..., i] == old[..., j]) & (new[..., j] == old[..., i]))
+        if self.layers is not None:
+            now = self.layers[min(t, len(self.layers) - 1)]
+            then = self.layers[min(t + 1, len(self.layers) - 1)]
+            ok &= ~(then[new] != FREE).any(axis=2)
+            holder = now[new]
+            ok &= ~((new != old) & (holder != FREE) & (holder == then[old])).any(axis=2)
+        return ok, new
+
+    def remaining(self, states: np.ndarray, staying: np.ndarray) -> np.ndarray:
+        """A lower bound on what each state's robots still pay: the distances to their goals."""
+        robots = np.arange(states.shape[1])
+        moving = (staying[:, None] >> robots) & 1 == 0
+        return (self.distances[robots, states] * moving).sum(axis=1)
+
+
+def _costed_successors(
+    rules: _JointRules, states: np.ndarray, staying: np.ndarray, cost: np.ndarray, t: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The states of :func:`lowest_sum_of_costs` one step on: every robot not staying pays 1."""
+    ok, new = rules.transitions(states, t)
+    stays = (staying[:, None] >> np.arange(states.shape[1])) & 1 == 1
+    # a robot that stays on its goal from now on stops, whatever else it could do
+    ok &= ~(stays[:, None, :] & (rules.offsets != 0)[None]).any(axis=2)
+    parent = np.nonzero(ok)[0]
+    return new[ok], staying[parent], cost[parent] + (~stays[parent]).sum(axis=1)
+
+
+def _may_stay(
+    rules: _JointRules, states: np.ndarray, staying: np.ndarray, cost: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each state, and a copy of it for every way its robots on their goals may choose to stay."""
+    for robot in range(states.shape[1]):
+        bit = 1 << robot
+        may = (states[:, robot] == rules.goals[robot]) & (staying & bit == 0)
+        states = np.concatenate([states, states[may]])
+        staying = np.concatenate([staying, staying[may] | bit])
+        cost = np.concatenate([cost, cost[may]])
+    return states, staying, cost
+
+
+def _cheapest(states: np.ndarray, staying: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One row per distinct (cells, staying robots), with the lowest cost it was reached at."""
+    if len(states) == 0:
+        return states, staying, cost
+    keys, inverse = np.unique(np.column_stack([states, staying]), axis=0, return_inverse=True)
+    lowest = np.full(len(keys), np.iinfo(np.int64).max)
+    np.minimum.at(lowest, inverse.ravel(), cost)
+    return keys[:, :-1], keys[:, -1], lowest
+
+
+def _check(deadline: Deadline | None) -> None:
+    # A search over three robots' states can take minutes: the run's time limit must hold in it.
+    if deadline is not None:
+        deadline.check("an exhaustive search of a joint env")
+
+
+def _unique_rows(rows: np.ndarray) -> np.ndarray:
+    return np.unique(rows, axis=0) if len(rows) else rows
