@@ -25,9 +25,9 @@ from hydra.utils import instantiate
 from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.cli.run import EXIT_SUCCESS  # noqa: F401  (registers the config resolvers)
 from dcte_sb3.config import CONF_DIR
-from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.workers import LocalWorkers
 from dcte_sb3.reports.results import lower_bound
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import LocalWorkers
 
 
 def main() -> None:

@@ -21,10 +21,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from dcte_sb3.pipeline import splice
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.dcte import _decode_replan
-from dcte_sb3.pipeline.plan import Plan
+from dcte_sb3.plans import splice
+from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts, split_cluster
+from dcte_sb3.plans.plan import Plan
 
 
 def revision_splice(revision: str, folder: Path):
@@ -33,7 +33,7 @@ def revision_splice(revision: str, folder: Path):
         text = subprocess.run(
             ["git", "show", f"{revision}:dcte_sb3/pipeline/{name}.py"], capture_output=True, text=True, check=True
         ).stdout
-        text = text.replace("from dcte_sb3.pipeline.conflicts import", "from conflicts_then import")
+        text = text.replace("from dcte_sb3.plans.conflicts import", "from conflicts_then import")
         (folder / f"{name}_then.py").write_text(text)
     sys.path.insert(0, str(folder))
     spec = importlib.util.spec_from_file_location("splice_then", folder / "splice_then.py")

@@ -41,10 +41,10 @@ from stable_baselines3.common.env_util import make_vec_env
 from dcte_sb3 import PERDQN
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import scenario_env
-from dcte_sb3.pipeline.individual import single_robot_budget
 from dcte_sb3.rl.agent import env_options, model_factory
 from dcte_sb3.rl.sum_tree import SumTree
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.stages.individual import single_robot_budget
 from dcte_sb3.world import distance_map, load_scenario
 
 

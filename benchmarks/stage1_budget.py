@@ -24,9 +24,9 @@ import torch as th
 from hydra import compose, initialize_config_dir
 
 from dcte_sb3.config import CONF_DIR
-from dcte_sb3.pipeline.individual import single_robot_envs
 from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.stages.individual import single_robot_envs
 from dcte_sb3.world import distance_map, load_scenario
 
 DEFAULT_SCENARIOS = ["movingai/room-32-32-4-even-1.scen", "movingai/room-64-64-8-even-1.scen"]

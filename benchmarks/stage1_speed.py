@@ -25,9 +25,9 @@ import yaml
 from omegaconf import OmegaConf
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.pipeline.individual import robot_seed, single_robot_budget, single_robot_envs
 from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.stages.individual import robot_seed, single_robot_budget, single_robot_envs
 from dcte_sb3.world import load_scenario
 from dcte_sb3.world.grid import distance_map
 

@@ -39,13 +39,14 @@ import numpy as np
 import torch as th
 
 from dcte_sb3.config import load_group_config
-from dcte_sb3.envs.search import shortest_solution
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
-from dcte_sb3.pipeline.individual import astar_individual_paths
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import collision_area, conflict_partners, replan_jointly, window_env
+from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts, split_cluster
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
 from dcte_sb3.rl.agent import joint_agent
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.search.joint_states import shortest_solution
+from dcte_sb3.stages.individual import astar_individual_paths
+from dcte_sb3.stages.replan import collision_area, conflict_partners, replan_jointly, window_env
 from dcte_sb3.world import load_scenario, random_scenario
 
 # Later rounds' windows, stored with the plan that posed them, by case.

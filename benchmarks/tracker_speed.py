@@ -16,7 +16,7 @@ import platform
 import statistics
 
 from dcte_sb3.baselines.cbs import conflict_based_search
-from dcte_sb3.pipeline.problem import PlanningProblem
+from dcte_sb3.plans.problem import PlanningProblem
 from dcte_sb3.tracker import PybulletTracker, track_plan
 from dcte_sb3.world import load_scenario
 

@@ -31,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from stage3_windows import CASES, window_cases, window_joint_env  # noqa: E402
 
 from dcte_sb3.config import load_group_config  # noqa: E402
-from dcte_sb3.envs.search import shortest_solution  # noqa: E402
 from dcte_sb3.rl.agent import joint_agent  # noqa: E402
+from dcte_sb3.search.joint_states import shortest_solution  # noqa: E402
 
 
 class TooManyStates(RuntimeError):

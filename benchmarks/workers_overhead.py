@@ -91,8 +91,8 @@ initialized = time.perf_counter()
 def first_task():
     import torch
 
-    import dcte_sb3.pipeline.individual
-    import dcte_sb3.pipeline.replan
+    import dcte_sb3.stages.individual
+    import dcte_sb3.stages.replan
 
     torch.optim.Adam(torch.nn.Linear(2, 2).parameters())  # a first optimizer imports torch._dynamo
 

@@ -4,9 +4,9 @@ from omegaconf import OmegaConf, open_dict
 from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import scenario_env
-from dcte_sb3.pipeline.individual import exploring_starts, single_robot_envs
 from dcte_sb3.rl.agent import env_options, joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.stages.individual import exploring_starts, single_robot_envs
 
 
 def test_paper_preset_is_faithful():

@@ -3,9 +3,9 @@
 import numpy as np
 from PIL import Image
 
-from dcte_sb3.pipeline.astar import shortest_path
-from dcte_sb3.pipeline.plan import CollisionArea, Plan
+from dcte_sb3.plans.plan import CollisionArea, Plan
 from dcte_sb3.reports.animation import AREA, BASE_COLOURS, NEW_OBSTACLE, animate_plan
+from dcte_sb3.search.astar import shortest_path
 from dcte_sb3.world import load_scenario
 from dcte_sb3.world.scenario import ObstacleEvent
 

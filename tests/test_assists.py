@@ -11,13 +11,13 @@ from dcte_sb3.baselines.joint_dqn import JointDQNPipeline
 from dcte_sb3.config import CONF_DIR, load_group_config
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import scenario_env
-from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE, AssistLog, merge_assists, search_tag
-from dcte_sb3.pipeline.individual import stage1_assists
-from dcte_sb3.pipeline.replan import stage3_assists
-from dcte_sb3.pipeline.replan.settings import JointReplanSettings
 from dcte_sb3.reports.results import lower_bound
 from dcte_sb3.rl import callbacks
 from dcte_sb3.rl.callbacks import GreedyRollout
+from dcte_sb3.stages.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE, AssistLog, merge_assists, search_tag
+from dcte_sb3.stages.individual import stage1_assists
+from dcte_sb3.stages.replan import stage3_assists
+from dcte_sb3.stages.replan.settings import JointReplanSettings
 from dcte_sb3.world.scenario import Robot, Scenario
 
 

@@ -6,13 +6,14 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from dcte_sb3.baselines.cbs import CBSPipeline, Constraints, conflict_based_search, constrained_astar
+from dcte_sb3.baselines.cbs import CBSPipeline, conflict_based_search
 from dcte_sb3.baselines.joint_dqn import JointDQNPipeline
 from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline.base import PlanningInputError
-from dcte_sb3.pipeline.conflicts import detect_conflicts
-from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.conflicts import detect_conflicts
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.search.constrained_astar import Constraints, constrained_astar
 from dcte_sb3.world import ScenarioError, load_scenario, make_scenario
 from dcte_sb3.world.grid import MOVES, distance_map
 
@@ -148,7 +149,7 @@ def test_joint_dqn_solves_a_small_crossing():
 @pytest.mark.parametrize("own_limit", [None, 30])
 def test_cbs_never_searches_past_the_runs_time_limit(own_limit):
     from dcte_sb3.deadline import Deadline, TimeLimitReached
-    from dcte_sb3.pipeline.problem import PlanningProblem
+    from dcte_sb3.plans.problem import PlanningProblem
 
     # the T-junction case above: CBS's own limit (30 s, or all the run leaves) would search on,
     # the run's 0.3 s may not

@@ -4,10 +4,10 @@ import functools
 
 import numpy as np
 
-from dcte_sb3.pipeline.cache import StageCache, describe_callable, input_digest
 from dcte_sb3.pipeline.dcte import _decode_replan, _encode_replan
-from dcte_sb3.pipeline.plan import CollisionArea, StageReport
-from dcte_sb3.pipeline.replan import Replan, replan_jointly
+from dcte_sb3.plans.plan import CollisionArea, StageReport
+from dcte_sb3.runtime.cache import StageCache, describe_callable, input_digest
+from dcte_sb3.stages.replan import Replan, replan_jointly
 
 
 def test_an_entry_is_stored_atomically_and_read_back(tmp_path):

@@ -5,7 +5,7 @@ import shutil
 
 from dcte_sb3.cli import config_reference
 from dcte_sb3.config import CONF_DIR
-from dcte_sb3.pipeline.replan.settings import JointReplanSettings
+from dcte_sb3.stages.replan.settings import JointReplanSettings
 
 
 def test_the_configuration_reference_is_up_to_date():

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from dcte_sb3.envs import SpaceTimeReservations
-from dcte_sb3.pipeline.astar import shortest_path, space_time_astar
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts
-from dcte_sb3.pipeline.plan import Conflict, Plan, arrival_time
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts
+from dcte_sb3.plans.plan import Conflict, Plan, arrival_time
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.search.astar import shortest_path, space_time_astar
 from dcte_sb3.world import make_scenario
 from dcte_sb3.world.grid import distance_map
 

@@ -10,8 +10,8 @@ import pytest
 from conftest import default_sigint
 from PIL import Image
 
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.validate import plan_faults
 from dcte_sb3.world import load_scenario
 
 REQUIRED_KEYS = {

@@ -13,7 +13,7 @@ from dcte_sb3.envs import (
     path_footprint,
     scenario_env,
 )
-from dcte_sb3.envs.search import fewest_steps_to_success
+from dcte_sb3.search.joint_states import fewest_steps_to_success
 
 UP, DOWN, LEFT, RIGHT, STOP = range(5)
 

@@ -5,13 +5,16 @@ import pytest
 
 from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline import dcte as dcte_module
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.pipeline.dcte import DCTEPipeline
-from dcte_sb3.pipeline.execute import Execution, GridExecutor
-from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
-from dcte_sb3.pipeline.plan import Conflict, Plan, StageReport
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import (
+from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts, split_cluster
+from dcte_sb3.plans.plan import Conflict, Plan, StageReport
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.splice import splice_paths
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.execute import Execution, GridExecutor
+from dcte_sb3.stages.individual import astar_individual_paths, learn_individual_paths
+from dcte_sb3.stages.replan import (
     Replan,
     collision_area,
     confirmed_obstacles,
@@ -19,8 +22,6 @@ from dcte_sb3.pipeline.replan import (
     replan_jointly,
     replan_prioritized,
 )
-from dcte_sb3.pipeline.splice import splice_paths
-from dcte_sb3.pipeline.validate import plan_faults
 from dcte_sb3.world import ObstacleEvent, make_scenario
 
 
@@ -106,7 +107,7 @@ def test_joint_dqn_replans_the_paper3_conflict(paper3, context):
     conflicts = detect_conflicts(plan)
     replan = replan_jointly(problem, plan, (0, 2), conflicts, context)
     assert replan.segments is not None, replan.report.details
-    from dcte_sb3.pipeline.splice import splice_paths
+    from dcte_sb3.plans.splice import splice_paths
 
     area = replan.area
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments)

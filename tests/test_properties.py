@@ -11,12 +11,12 @@ from hypothesis import strategies as st
 from dcte_sb3.baselines.cbs import CBSPipeline
 from dcte_sb3.config import load_group_config
 from dcte_sb3.pipeline.dcte import DCTEPipeline
-from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.replan import replan_jointly, replan_prioritized
-from dcte_sb3.pipeline.shared_policy import learn_shared_policy_paths
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.individual import astar_individual_paths, learn_individual_paths
+from dcte_sb3.stages.replan import replan_jointly, replan_prioritized
+from dcte_sb3.stages.shared_policy import learn_shared_policy_paths
 from dcte_sb3.world import ScenarioError, make_scenario
 
 

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from dcte_sb3.pipeline.ray_workers import MARKER, RayWorkers, call_and_collect
+from dcte_sb3.runtime.ray_workers import MARKER, RayWorkers, call_and_collect
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'dcte_sb3[ray]')")
 
@@ -43,7 +43,7 @@ def test_bad_ray_settings_are_refused():
 
 
 def test_importing_the_package_does_not_import_ray():
-    code = "import sys, dcte_sb3, dcte_sb3.pipeline.ray_workers; assert 'ray' not in sys.modules"
+    code = "import sys, dcte_sb3, dcte_sb3.runtime.ray_workers; assert 'ray' not in sys.modules"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).returncode == 0
 
 

@@ -13,9 +13,9 @@ import pytest
 import yaml
 
 from dcte_sb3.cli.report import main as report_main
-from dcte_sb3.pipeline.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE
 from dcte_sb3.reports.runs import launched_jobs, load_runs, read_runs_csv
 from dcte_sb3.reports.tables import RUN_COLUMNS, markdown, summarise
+from dcte_sb3.stages.assists import JOINT_SEARCH, SINGLE_ROBOT_DISTANCE
 
 
 def fake_result(directory, pipeline, seed, success, cost, seconds, steps, optimum=28, robots=3, **extra):

@@ -5,7 +5,7 @@ import pytest
 
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
-from dcte_sb3.envs.search import (
+from dcte_sb3.search.joint_states import (
     SearchLimitReached,
     colliding_steps,
     fewest_steps_to_success,

@@ -5,10 +5,11 @@ import pytest
 
 from dcte_sb3.config import load_group_config
 from dcte_sb3.envs import GoalConditionedGridEnv
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.shared_policy import learn_shared_policy_paths
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.shared_policy import learn_shared_policy_paths
 from dcte_sb3.world import make_scenario
 
 GRID = np.zeros((4, 6), dtype=bool)

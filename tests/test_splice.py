@@ -4,9 +4,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dcte_sb3.pipeline.conflicts import conflicts_by_partner, detect_conflicts
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.splice import remove_needless_waits, revisit_cuts, splice_paths
+from dcte_sb3.plans.conflicts import conflicts_by_partner, detect_conflicts
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.splice import remove_needless_waits, revisit_cuts, splice_paths
 
 
 def row_path(row, cols):

@@ -1,4 +1,4 @@
-"""Stage 3's parts on their own (dcte_sb3/pipeline/replan/parts/, search.py): each called as the
+"""Stage 3's parts on their own (dcte_sb3/stages/replan/parts/, search.py): each called as the
 loop calls it, on the corridor case of test_stage3_windows.py, with no trainer and no patching."""
 
 import functools
@@ -7,15 +7,15 @@ from dataclasses import replace
 import pytest
 from test_stage3_windows import agent, corridor
 
-from dcte_sb3.pipeline.conflicts import detect_conflicts
-from dcte_sb3.pipeline.replan import collision_area, conflict_partners, rested_on_goal, window_env
-from dcte_sb3.pipeline.replan.area import segment_cost
-from dcte_sb3.pipeline.replan.parts.alone import alone_in_area
-from dcte_sb3.pipeline.replan.parts.idle_partners import hold_idle_partners
-from dcte_sb3.pipeline.replan.parts.rests import rest_rewards
-from dcte_sb3.pipeline.replan.search import exploration_from_search, patience_from_search
-from dcte_sb3.pipeline.replan.settings import JointReplanSettings
+from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.rl.agent import joint_agent
+from dcte_sb3.stages.replan import WindowRules, collision_area, conflict_partners, rested_on_goal, window_env
+from dcte_sb3.stages.replan.area import segment_cost
+from dcte_sb3.stages.replan.parts.alone import alone_in_area
+from dcte_sb3.stages.replan.parts.idle_partners import hold_idle_partners
+from dcte_sb3.stages.replan.parts.rests import rest_rewards
+from dcte_sb3.stages.replan.search import exploration_from_search, patience_from_search
+from dcte_sb3.stages.replan.settings import JointReplanSettings
 
 
 def the_window(**joint_env):
@@ -29,7 +29,7 @@ def the_window(**joint_env):
 def test_the_robot_alone_is_the_one_with_a_plan_around_the_others_held_paths():
     problem, plan, area, options, partners = the_window()
     rested = rested_on_goal(plan, area)
-    alone = alone_in_area(problem, plan, area, options, "reservations", 0, partners, rested)
+    alone = alone_in_area(problem, plan, area, WindowRules(options, unconfirmed=tuple(partners)), rested)
     # robot 2 cannot pass robot 1 held on its goal in a one-cell corridor; robot 1 can step aside
     assert alone is not None and alone.record["robot"] == 1 and alone.area.robots == (0,)
     assert alone.rested == (rested[0],) and alone.record["fewest_steps"] >= 2
@@ -38,7 +38,10 @@ def test_the_robot_alone_is_the_one_with_a_plan_around_the_others_held_paths():
     assert alone.record["window_cost"] == alone.lowest_cost + held
     # with robot 2 alone in the window (robot 1 held on its goal) the search finds nothing
     only_robot_2 = replace(area, robots=(1,), ends=(area.robot_ends[1],) if area.ends else ())
-    assert alone_in_area(problem, plan, only_robot_2, options, "reservations", 0, partners, (rested[1],)) is None
+    assert (
+        alone_in_area(problem, plan, only_robot_2, WindowRules(options, unconfirmed=tuple(partners)), (rested[1],))
+        is None
+    )
 
 
 def test_idle_partners_are_held_only_where_the_plan_stays_as_short():
@@ -46,11 +49,11 @@ def test_idle_partners_are_held_only_where_the_plan_stays_as_short():
     rested = rested_on_goal(plan, area)
     area_env = functools.partial(window_env, problem, plan, area)
     # robot 3 crosses the window: held to its path, the pair's plan takes 4 joint steps
-    held = hold_idle_partners(area_env, options, "reservations", 0, (2,), (2,), rested, fewest_steps=4)
+    held = hold_idle_partners(area_env, WindowRules(options, unconfirmed=(2,)), (2,), rested, fewest_steps=4)
     assert held is not None and held.unconfirmed == () and held.record["fewest_steps"] == 4
-    assert hold_idle_partners(area_env, options, "reservations", 0, (2,), (2,), rested, fewest_steps=3) is None
-    assert hold_idle_partners(area_env, options, "reservations", 0, (), (2,), rested, fewest_steps=4) is None
-    assert hold_idle_partners(area_env, options, "reservations", 0, (2,), (2,), rested, fewest_steps=None) is None
+    assert hold_idle_partners(area_env, WindowRules(options, unconfirmed=(2,)), (2,), rested, fewest_steps=3) is None
+    assert hold_idle_partners(area_env, WindowRules(options, unconfirmed=(2,)), (), rested, fewest_steps=4) is None
+    assert hold_idle_partners(area_env, WindowRules(options, unconfirmed=(2,)), (2,), rested, fewest_steps=None) is None
 
 
 def test_rest_rewards_apply_where_the_cheapest_plan_keeps_the_resting_robot_on_its_goal():

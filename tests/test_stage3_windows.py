@@ -16,17 +16,23 @@ from dcte_sb3.deadline import TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.envs.codec import decode_joint_action
 from dcte_sb3.envs.grid_world import RETURN_TO_START_REWARD
-from dcte_sb3.envs.search import (
+from dcte_sb3.plans.conflicts import detect_conflicts
+from dcte_sb3.plans.plan import CollisionArea, Plan
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.splice import splice_paths
+from dcte_sb3.rl import callbacks
+from dcte_sb3.rl.agent import joint_agent
+from dcte_sb3.rl.callbacks import GreedyRollout
+from dcte_sb3.rl.training import TrainingResult
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.search.joint_states import (
     SearchLimitReached,
     fewest_steps_to_success,
     is_valid_joint_plan,
     lowest_sum_of_costs,
     shortest_solution,
 )
-from dcte_sb3.pipeline.conflicts import detect_conflicts
-from dcte_sb3.pipeline.plan import CollisionArea, Plan
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import (
+from dcte_sb3.stages.replan import (
     collision_area,
     loop,
     replan_jointly,
@@ -36,14 +42,9 @@ from dcte_sb3.pipeline.replan import (
     window_env,
     without_needless_waits,
 )
-from dcte_sb3.pipeline.replan.area import segment_cost, window_extra
-from dcte_sb3.pipeline.replan.parts import reroute
-from dcte_sb3.pipeline.replan.settings import JointReplanSettings
-from dcte_sb3.pipeline.splice import splice_paths
-from dcte_sb3.rl import callbacks
-from dcte_sb3.rl.agent import joint_agent
-from dcte_sb3.rl.callbacks import GreedyRollout
-from dcte_sb3.rl.training import TrainingResult
+from dcte_sb3.stages.replan.area import segment_cost, window_extra
+from dcte_sb3.stages.replan.parts import reroute
+from dcte_sb3.stages.replan.settings import JointReplanSettings
 from dcte_sb3.world import load_scenario
 from dcte_sb3.world.grid import STOP
 
@@ -186,7 +187,7 @@ def test_a_group_is_not_held_to_the_paths_of_robots_it_conflicts_with():
     just after the window ends. Held to robot 1's path as if it were confirmed, the window has no
     joint plan at all (and the learner failed three attempts on it); robot 1 is not confirmed, as
     it conflicts with robot 8, and without it the window has a 5-step joint plan."""
-    from dcte_sb3.pipeline.replan import conflict_partners
+    from dcte_sb3.stages.replan import conflict_partners
 
     paths = json.loads((Path(__file__).parent / "data" / "warehouse_stage1_paths.json").read_text())
     plan = Plan.from_lists(paths)
@@ -1014,7 +1015,7 @@ def test_a_way_round_that_meets_more_robots_is_kept_only_if_allowed(monkeypatch,
     area = collision_area(problem, plan, (0, 1), conflicts, margin=2)
     monkeypatch.setattr(reroute, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
     context = RunContext(agent=agent(), seed=0)
-    found = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=allowed)
+    found = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", reroute.RerouteLimits(allowed))
     assert found.record["blocked_goals_of"] == [1, 3]
     if allowed is None:
         assert found.replan is not None and "partners" not in found.record
@@ -1032,11 +1033,11 @@ def test_a_way_round_may_meet_one_more_robot_per_steps_it_saves(monkeypatch, spa
     area = collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
     monkeypatch.setattr(reroute, "learn_one_path", lambda *args: (THE_OTHER_WAY, 100, 0.1))
     context = RunContext(agent=agent(), seed=0)
-    refused = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0)
+    refused = reroute.reroute_passers(problem, plan, area, (7, 0), 12, context, "stage3", reroute.RerouteLimits(0))
     saved = 12 - refused.record["extra"]
     assert refused.replan is None and saved > 1
     found = reroute.reroute_passers(
-        problem, plan, area, (7, 0), 12, context, "stage3", more_partners=0, steps_per_partner=saved + spare
+        problem, plan, area, (7, 0), 12, context, "stage3", reroute.RerouteLimits(0, saved + spare)
     )
     assert found.record["partners"] == [[], [3]]
     if spare:

@@ -6,11 +6,12 @@ import pytest
 from dcte_sb3.baselines.cbs import CBSPipeline
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv
 from dcte_sb3.pipeline.dcte import DCTEPipeline
-from dcte_sb3.pipeline.individual import astar_individual_paths, learn_individual_paths
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import replan_prioritized
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.individual import astar_individual_paths, learn_individual_paths
+from dcte_sb3.stages.replan import replan_prioritized
 from dcte_sb3.world import load_scenario, make_scenario
 
 # robot 2 stays on (1, 2), beside robot 1's straight way along row 0, and robot 3's way down

@@ -8,13 +8,13 @@ import pytest
 from test_stage3_windows import agent, corridor
 
 from dcte_sb3.deadline import TimeLimitReached
-from dcte_sb3.pipeline import workers
-from dcte_sb3.pipeline.ahead import PresumedFailed, fork_ahead, settled_in_fork
-from dcte_sb3.pipeline.conflicts import detect_conflicts
-from dcte_sb3.pipeline.problem import RunContext
-from dcte_sb3.pipeline.replan import replan_jointly
-from dcte_sb3.pipeline.replan.training import discard_later_attempts
-from dcte_sb3.pipeline.workers import run_jobs, spare_workers_tracked, take_spare_worker
+from dcte_sb3.plans.conflicts import detect_conflicts
+from dcte_sb3.runtime import workers
+from dcte_sb3.runtime.ahead import PresumedFailed, fork_ahead, settled_in_fork
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import run_jobs, spare_workers_tracked, take_spare_worker
+from dcte_sb3.stages.replan import replan_jointly
+from dcte_sb3.stages.replan.training import discard_later_attempts
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks are Linux only")
 

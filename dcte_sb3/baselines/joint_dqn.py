@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 from dcte_sb3.baselines.cbs import conflict_based_search
 from dcte_sb3.envs import JointActionGridEnv
-from dcte_sb3.pipeline.assists import AssistLog, env_assists, search_tag
 from dcte_sb3.pipeline.base import Pipeline, PlanningInputError
-from dcte_sb3.pipeline.individual import robot_seed
-from dcte_sb3.pipeline.plan import Plan, StageReport
+from dcte_sb3.plans.plan import Plan, StageReport
 from dcte_sb3.rl.agent import joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.stages.assists import AssistLog, env_assists, search_tag
+from dcte_sb3.stages.individual import robot_seed
 
 
 @dataclass

@@ -7,7 +7,7 @@ dataclasses that the configs build.
 Every config group, every option in it, and every knob of an option with its default and its
 meaning. A knob means what its structured config says, where the option's ``_target_`` is one
 of this package's dataclasses or a function that names its settings dataclass (``settings``,
-as :func:`~dcte_sb3.pipeline.replan.replan_jointly` does): the field's docstring or the
+as :func:`~dcte_sb3.stages.replan.replan_jointly` does): the field's docstring or the
 ``:param`` line of the docstring. Elsewhere a knob means what the YAML comment on its line, or
 the comment block just above it, says. ``tests/test_config_reference.py`` fails when the page
 is not what this module makes, so a knob's meaning is written once, in the code or the config.

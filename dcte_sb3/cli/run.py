@@ -20,6 +20,7 @@ import sys
 import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
@@ -44,18 +45,18 @@ from dcte_sb3.cli.status import (
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.memory import PeakMemory
-from dcte_sb3.pipeline.assists import search_tag
 from dcte_sb3.pipeline.base import PipelineResult, PlanningInputError
-from dcte_sb3.pipeline.cache import CACHE_DIR, StageCache
-from dcte_sb3.pipeline.plan import StageReport
-from dcte_sb3.pipeline.problem import RunContext
+from dcte_sb3.plans.plan import StageReport
 from dcte_sb3.reports.animation import animate_plan
 from dcte_sb3.reports.labels import run_label, run_variant
 from dcte_sb3.reports.plot import plot_plan
 from dcte_sb3.reports.results import result_record, write_result
 from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.rl.agent import AgentConfigError
-from dcte_sb3.world import ScenarioError
+from dcte_sb3.runtime.cache import CACHE_DIR, StageCache
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.assists import search_tag
+from dcte_sb3.world import Scenario, ScenarioError
 
 
 def _scenario_dir(scenario: DictConfig) -> str:
@@ -163,19 +164,78 @@ def resume_config(cfg: DictConfig, run_dir: Path, task_overrides: list[str]) -> 
     return resumed
 
 
-def run(cfg: DictConfig, run_dir: Path) -> int:
-    """One job: plan, execute, validate, write the outputs; returns the exit status."""
-    check_settings(cfg)
+@dataclass
+class _Job:
+    """What every ``result.json`` of one job records besides its result: the scenario, the
+    pipeline and its label, the seed, the declared assists, the time limit and the clock."""
+
+    scenario: Scenario
+    pipeline_name: str
+    seed: int
+    label: str
+    variant: dict
+    declared: dict[str, tuple[str, ...]]
+    time_limit_s: float | None
+    memory: PeakMemory
+    #: the job's clock: from before its scenario, pipeline and workers are built
+    started: float
+
+    def record(self, result: PipelineResult, wall_time_s: float | None = None, **extra) -> dict:
+        """The run's ``result.json``; its wall time is up to now unless given."""
+        return result_record(
+            self.scenario,
+            self.pipeline_name,
+            self.seed,
+            result,
+            time.perf_counter() - self.started if wall_time_s is None else wall_time_s,
+            label=self.label,
+            variant=self.variant,
+            declared_assists={stage: list(names) for stage, names in self.declared.items()},
+            time_limit_s=self.time_limit_s,
+            peak_memory_mb=self.memory.peak_mb,
+            **extra,
+        )
+
+
+def _job_config(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict, list]:
+    """The job's config and directory, and the config group choices and overrides its label
+    comes from: a resumed run's from its first invocation."""
     hydra_config = HydraConfig.get()
     choices, task_overrides = dict(hydra_config.runtime.choices), list(hydra_config.overrides.task)
     if cfg.resume:
         run_dir = Path(str(cfg.resume))
         cfg = resume_config(cfg, run_dir, task_overrides)
-        # the run's label comes from its first invocation, whose overrides the config holds
         first = OmegaConf.load(run_dir / ".hydra" / "hydra.yaml").hydra
         choices, task_overrides = dict(first.runtime.choices), list(first.overrides.task)
     elif (run_dir / "result.json").exists():
         raise BadInput(f"{run_dir} already holds a run's result.json; choose another hydra.run.dir")
+    return cfg, run_dir, choices, task_overrides
+
+
+def _run_context(cfg: DictConfig, run_dir: Path, workers, deadline: Deadline | None) -> RunContext:
+    (run_dir / "models").mkdir(parents=True, exist_ok=True)
+    return RunContext(
+        agent=cfg.agent,
+        seed=int(cfg.seed),
+        workers=workers,
+        run_dir=run_dir,
+        progress_bar=cfg.progress_bar,
+        cache=StageCache(run_dir / CACHE_DIR),
+        deadline=deadline,
+    )
+
+
+def _declared_assists(pipeline, agent: DictConfig) -> dict[str, tuple[str, ...]]:
+    try:
+        return pipeline.declared_assists(agent)
+    except AgentConfigError as error:
+        raise BadInput(str(error)) from None
+
+
+def run(cfg: DictConfig, run_dir: Path) -> int:
+    """One job: plan, execute, validate, write the outputs; returns the exit status."""
+    check_settings(cfg)
+    cfg, run_dir, choices, task_overrides = _job_config(cfg, run_dir)
     th.set_num_threads(1)
     th.manual_seed(cfg.seed)
     started = time.perf_counter()
@@ -186,61 +246,33 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     pipeline = _instantiate(cfg.pipeline, "pipeline")
     executor = _instantiate(cfg.tracker, "tracker")
     workers = _instantiate(cfg.workers, "workers")
-    (run_dir / "models").mkdir(parents=True, exist_ok=True)
-    context = RunContext(
-        agent=cfg.agent,
-        seed=int(cfg.seed),
-        workers=workers,
-        run_dir=run_dir,
-        progress_bar=cfg.progress_bar,
-        cache=StageCache(run_dir / CACHE_DIR),
-        deadline=deadline,
-    )
+    context = _run_context(cfg, run_dir, workers, deadline)
     variant = run_variant(pipeline.name, choices, task_overrides)
-    try:
-        declared = pipeline.declared_assists(cfg.agent)
-    except AgentConfigError as error:
-        raise BadInput(str(error)) from None
+    declared = _declared_assists(pipeline, cfg.agent)
     label = run_label(pipeline.name, variant) + search_tag(name for names in declared.values() for name in names)
+    job = _Job(scenario, pipeline.name, int(cfg.seed), label, variant, declared, limit, memory, started)
     print(f"dcte-run: {label} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
     finished: list[StageReport] = []
-
-    def record(result: PipelineResult, wall_time_s: float | None = None, **extra) -> dict:
-        """The run's ``result.json``; its wall time is up to now unless given."""
-        return result_record(
-            scenario,
-            pipeline.name,
-            int(cfg.seed),
-            result,
-            time.perf_counter() - started if wall_time_s is None else wall_time_s,
-            label=label,
-            variant=variant,
-            declared_assists={stage: list(names) for stage, names in declared.items()},
-            time_limit_s=limit,
-            peak_memory_mb=memory.peak_mb,
-            **extra,
-        )
-
     try:
         result = pipeline.run(scenario, context, executor, stages=finished)
     except PlanningInputError as error:
         # A refusal (e.g. too many joint actions) is recorded, so reports list it as refused.
         refused = PipelineResult(False, None, finished, failure=f"refused: {error}")
-        write_result(run_dir, record(refused, refused=str(error)))
+        write_result(run_dir, job.record(refused, refused=str(error)))
         raise BadInput(str(error)) from None
     except AgentConfigError as error:
         raise BadInput(str(error)) from None
     except TimeLimitReached as error:
         result = PipelineResult(False, None, finished, failure=str(error))
-        write_result(run_dir, record(result, timed_out=True))
+        write_result(run_dir, job.record(result, timed_out=True))
         print(f"dcte-run: {error}; finished stages recorded in {run_dir / 'result.json'}", file=sys.stderr)
-        print_summary(scenario, result, time.perf_counter() - started)
+        print_summary(scenario, result, time.perf_counter() - job.started)
         return EXIT_FAILED
     except (KeyboardInterrupt, BrokenProcessPool):
         # Ctrl-C or SIGTERM: the finished stages' TensorBoard files and models are already on
         # disk; record what was done and say the run was interrupted.
         result = PipelineResult(False, None, finished, failure="interrupted")
-        write_result(run_dir, record(result, interrupted=True))
+        write_result(run_dir, job.record(result, interrupted=True))
         print(
             f"dcte-run: interrupted; finished stages recorded in {run_dir / 'result.json'}; "
             f"continue with: dcte-run resume={run_dir}",
@@ -250,32 +282,26 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     except Exception as error:
         # A crash is a failed run, not a missing one: success rates must count it.
         result = PipelineResult(False, None, finished, failure=f"internal error: {error!r}")
-        write_result(run_dir, record(result, error=traceback.format_exc()))
+        write_result(run_dir, job.record(result, error=traceback.format_exc()))
         raise
     finally:
         workers.close()
         memory.stop()
-    wall_time = time.perf_counter() - started
-    write_result(
-        run_dir,
-        record(
-            result,
-            wall_time,
-            optimal_sum_of_costs=reference_optimum(scenario, float(cfg.optimum_time_limit_s)),
-            resumed=bool(cfg.resume),
-            agent=OmegaConf.to_container(cfg.agent),
-        ),
-    )
+    return _finish(cfg, job, result, run_dir)
+
+
+def _finish(cfg: DictConfig, job: _Job, result: PipelineResult, run_dir: Path) -> int:
+    """A finished run's ``result.json``, figures and summary; its exit status."""
+    wall_time = time.perf_counter() - job.started
+    optimum = reference_optimum(job.scenario, float(cfg.optimum_time_limit_s))
+    agent = OmegaConf.to_container(cfg.agent)
+    record = job.record(result, wall_time, optimal_sum_of_costs=optimum, resumed=bool(cfg.resume), agent=agent)
+    write_result(run_dir, record)
+    scenario = job.scenario
     if cfg.plot:
         status = "validated" if result.success else f"FAILED: {result.failure}"
-        plot_plan(
-            scenario,
-            result.plan,
-            result.areas,
-            run_dir / "plan.png",
-            result.applied_events,
-            title=f"{scenario.name} - {label}, seed {cfg.seed} ({status})",
-        )
+        title = f"{scenario.name} - {job.label}, seed {cfg.seed} ({status})"
+        plot_plan(scenario, result.plan, result.areas, run_dir / "plan.png", result.applied_events, title=title)
         if result.plan is not None:
             animate_plan(scenario, result.plan, result.areas, run_dir / "plan.gif", result.applied_events)
     print_summary(scenario, result, wall_time)

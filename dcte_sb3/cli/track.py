@@ -18,9 +18,9 @@ from dataclasses import replace
 from pathlib import Path
 
 from dcte_sb3.cli.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SUCCESS, quiet_on_broken_pipe
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.validate import plan_faults
 from dcte_sb3.reports.summary import print_track
 from dcte_sb3.tracker.controller import WaypointController
 from dcte_sb3.tracker.tracker import TRACK_FILE, PybulletTracker, track_plan, write_track

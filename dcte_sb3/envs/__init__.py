@@ -1,6 +1,13 @@
 """Gymnasium environments of the toolkit, registered as ``dcte/SingleRobotGrid-v0``,
 ``dcte/JointActionGrid-v0``, ``dcte/GoalConditionedGrid-v0`` and ``dcte/HindsightGoalGrid-v0`` when
-:mod:`dcte_sb3` is imported."""
+:mod:`dcte_sb3` is imported.
+
+``grid_world`` (the world both envs step; ``grid_inputs`` checks its inputs, ``rendering``
+draws it), ``single_robot`` (stage 1's env), ``joint_action``
+(stage 3's) with ``codec`` (the paper's joint-action codec), ``goal_conditioned`` (a map's
+navigation task), ``observations`` (the encoders), ``reservations`` (confirmed paths as
+obstacles), ``vec_env`` (vector envs), ``parallel`` (PettingZoo) and ``factory``
+(:func:`scenario_env`)."""
 
 from gymnasium.envs.registration import register, registry
 

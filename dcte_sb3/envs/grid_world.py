@@ -12,32 +12,17 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from dcte_sb3.envs.grid_inputs import check_options, check_robots, per_robot_rewards, static_mask
 from dcte_sb3.envs.observations import GridLayout, ObservationEncoder, make_encoder
+from dcte_sb3.envs.rendering import render_image, render_text
 from dcte_sb3.envs.reservations import FREE, SpaceTimeReservations
-from dcte_sb3.world.grid import MOVES, UNREACHABLE, Cell, as_grid, distance_map, in_bounds
+from dcte_sb3.world.grid import MOVES, UNREACHABLE, Cell, as_grid, distance_map
 
 #: The paper's rewards.
 GOAL_REWARD = 1.0
 MOVE_REWARD = 0.0
 COLLISION_REWARD = -1.0
 RETURN_TO_START_REWARD = -1.0
-
-CELL_PIXELS = 12
-ROBOT_COLOURS = np.array(
-    [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-        (227, 119, 194),
-        (127, 127, 127),
-        (188, 189, 34),
-        (23, 190, 207),
-    ],
-    dtype=np.uint8,
-)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,37 +76,15 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     ) -> None:
         super().__init__()
         self.grid = as_grid(grid)
-        self.blocked = self.grid | self._static_mask(static_reserved)
+        self.blocked = self.grid | static_mask(self.grid, static_reserved)
         self.starts = np.array(starts, dtype=np.int64).reshape(-1, 2)
         self.goals = np.array(goals, dtype=np.int64).reshape(-1, 2)
         self.n_robots = len(self.starts)
-        self._check_robots()
-        if reservations is not None and reservations.shape != self.grid.shape:
-            raise ValueError(f"reservations have shape {reservations.shape}, the grid {self.grid.shape}")
-        if start_time < 0:
-            raise ValueError(f"start_time must be non-negative, got {start_time}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-
-        self._distances = np.stack([distance_map(self.blocked, tuple(goal)) for goal in self.goals])
-        start_distances = self._distances[np.arange(self.n_robots), self.starts[:, 0], self.starts[:, 1]]
-        for robot, distance in enumerate(start_distances, start=1):
-            if distance == UNREACHABLE:
-                raise ValueError(
-                    f"robot {robot} goal {self.goals[robot - 1].tolist()} is unreachable "
-                    f"from its start {self.starts[robot - 1].tolist()}"
-                )
+        check_robots(self.grid, self.blocked, self.starts, self.goals)
+        check_options(self.grid, reservations, start_time, render_mode, self.metadata["render_modes"], shaping_gamma)
+        start_distances = self._start_distances()
         self.goal_from = self._goal_from(final_goals, reservations, start_time)
-        if max_episode_steps is None:
-            # time to wait for the latest goal to be free for good, and then to reach it
-            waits = int(self.goal_from.max()) - int(start_time)
-            max_episode_steps = 2 * int(start_distances.max()) + 10 + max(0, waits)
-        if max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be positive, got {max_episode_steps}")
-        if not 0.0 < shaping_gamma <= 1.0:
-            raise ValueError(f"shaping_gamma must be in (0, 1], got {shaping_gamma}")
-
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_episode_steps = self._episode_limit(max_episode_steps, start_distances, start_time)
         self.terminate_on_collision = terminate_on_collision
         self.terminate_on_hit = terminate_on_hit
         self.park_at_goal = park_at_goal
@@ -131,11 +94,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self.move_reward = move_reward
         self.collision_reward = collision_reward
         self.return_to_start_reward = return_to_start_reward
-        self.leave_goal_rewards = None if leave_goal_rewards is None else np.asarray(leave_goal_rewards, dtype=float)
-        if self.leave_goal_rewards is not None and self.leave_goal_rewards.shape != (self.n_robots,):
-            raise ValueError(
-                f"leave_goal_rewards must give one reward per robot ({self.n_robots}), got {list(leave_goal_rewards)}"
-            )
+        self.leave_goal_rewards = per_robot_rewards(leave_goal_rewards, self.n_robots)
         self.reservations = reservations
         self.start_time = int(start_time)
         self.render_mode = render_mode
@@ -151,6 +110,37 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             observation, self.layout, time_feature, **(observation_kwargs or {})
         )
         self.observation_space = self.encoder.observation_space
+        self._index_cells()
+        self._positions = self.starts.copy()
+        self._previous_positions = self._positions
+        self._current_potential = self._potential(self._positions)
+        self._at_goal = np.zeros(self.n_robots, dtype=bool)
+        self._t = self.start_time
+        self._elapsed = 0
+
+    def _start_distances(self) -> np.ndarray:
+        """Each robot's distance map to its goal (kept for shaping and search) and its start's
+        distance there; an unreachable goal is bad input."""
+        self._distances = np.stack([distance_map(self.blocked, tuple(goal)) for goal in self.goals])
+        start_distances = self._distances[np.arange(self.n_robots), self.starts[:, 0], self.starts[:, 1]]
+        for robot, distance in enumerate(start_distances, start=1):
+            if distance == UNREACHABLE:
+                raise ValueError(
+                    f"robot {robot} goal {self.goals[robot - 1].tolist()} is unreachable "
+                    f"from its start {self.starts[robot - 1].tolist()}"
+                )
+        return start_distances
+
+    def _episode_limit(self, max_episode_steps: int | None, start_distances: np.ndarray, start_time: int) -> int:
+        if max_episode_steps is None:
+            # time to wait for the latest goal to be free for good, and then to reach it
+            waits = int(self.goal_from.max()) - int(start_time)
+            max_episode_steps = 2 * int(start_distances.max()) + 10 + max(0, waits)
+        if max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be positive, got {max_episode_steps}")
+        return int(max_episode_steps)
+
+    def _index_cells(self) -> None:
         # Obstacles and reserved cells with a one-cell border of wall: the map edge needs no test.
         self._walls = np.pad(self.blocked, 1, constant_values=True)
         # A step looks cells up by flat index: a few numpy calls per step on arrays of a few robots,
@@ -160,29 +150,6 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         self._robot_index = np.arange(self.n_robots)
         self._index_starts_and_goals()
         self._off_diagonal = ~np.eye(self.n_robots, dtype=bool)
-        self._positions = self.starts.copy()
-        self._previous_positions = self._positions
-        self._current_potential = self._potential(self._positions)
-        self._at_goal = np.zeros(self.n_robots, dtype=bool)
-        self._t = self.start_time
-        self._elapsed = 0
-
-    def _static_mask(self, static_reserved: object | None) -> np.ndarray:
-        """``static_reserved`` as a mask: either a bool array of the grid's shape or a list of cells."""
-        mask = np.zeros_like(self.grid)
-        if static_reserved is None:
-            return mask
-        array = np.asarray(static_reserved)
-        if array.dtype == bool:
-            if array.shape != self.grid.shape:
-                raise ValueError(f"static_reserved mask has shape {array.shape}, the grid {self.grid.shape}")
-            return array.copy()
-        cells = array.astype(np.int64).reshape(-1, 2)
-        outside = ((cells < 0) | (cells >= self.grid.shape)).any(axis=1)
-        if outside.any():
-            raise ValueError(f"static reserved cell {cells[outside][0].tolist()} is out of bounds")
-        mask[cells[:, 0], cells[:, 1]] = True
-        return mask
 
     def _goal_from(
         self, final_goals: Sequence[bool] | None, reservations: SpaceTimeReservations | None, start_time: int
@@ -205,21 +172,6 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             if len(held):
                 goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
         return goal_from
-
-    def _check_robots(self) -> None:
-        if self.n_robots == 0:
-            raise ValueError("at least one robot is needed")
-        if len(self.goals) != self.n_robots:
-            raise ValueError(f"{self.n_robots} starts but {len(self.goals)} goals")
-        for robot in range(self.n_robots):
-            for role, cell in (("start", self.starts[robot]), ("goal", self.goals[robot])):
-                if not in_bounds(self.grid.shape, tuple(cell)):
-                    raise ValueError(f"robot {robot + 1} {role} {cell.tolist()} is out of bounds")
-                if self.blocked[tuple(cell)]:
-                    raise ValueError(f"robot {robot + 1} {role} {cell.tolist()} is on an obstacle or reserved cell")
-        for role, cells in (("start", self.starts), ("goal", self.goals)):
-            if len(np.unique(cells, axis=0)) != self.n_robots:
-                raise ValueError(f"two robots share a {role} cell")
 
     # --- the subclass hook --------------------------------------------------------------------
     def robot_moves(self, action: int) -> np.ndarray:
@@ -359,9 +311,9 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
 
     def render(self) -> str | np.ndarray | None:
         if self.render_mode == "ansi":
-            return self._render_text()
+            return render_text(self.grid, self.blocked, self.reservations, self.goals, self._positions, self._t)
         if self.render_mode == "rgb_array":
-            return self._render_image()
+            return render_image(self.grid, self.blocked, self.goals, self._positions)
         return None
 
     # --- internals ----------------------------------------------------------------------------
@@ -424,21 +376,3 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
     def _info(self, collided: np.ndarray) -> dict[str, Any]:
         # Kept small: SB3's DummyVecEnv deep-copies every info dict at every step.
         return {"positions": self._positions, "collided": collided, "is_success": bool(self._at_goal.all())}
-
-    def _render_text(self) -> str:
-        chars = np.where(self.grid, "@", ".").astype("<U1")
-        chars[self.blocked & ~self.grid] = "x"
-        if self.reservations is not None:
-            chars[self.reservations.layer(self._t) & ~self.blocked] = "r"
-        chars[self.goals[:, 0], self.goals[:, 1]] = "*"
-        for robot, position in enumerate(self._positions):
-            chars[tuple(position)] = str((robot + 1) % 10)
-        return "\n".join("".join(row) for row in chars) + f"\nt={self._t}\n"
-
-    def _render_image(self) -> np.ndarray:
-        image = np.where(self.grid[..., None], np.uint8(40), np.uint8(245)).repeat(3, axis=2).astype(np.uint8)
-        image[self.blocked & ~self.grid] = (200, 200, 200)
-        colours = ROBOT_COLOURS[np.arange(self.n_robots) % len(ROBOT_COLOURS)]
-        image[self.goals[:, 0], self.goals[:, 1]] = (colours.astype(np.int64) + 255) // 2
-        image[self._positions[:, 0], self._positions[:, 1]] = colours
-        return image.repeat(CELL_PIXELS, axis=0).repeat(CELL_PIXELS, axis=1)

@@ -13,10 +13,11 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from dcte_sb3.pipeline.execute import Execution, GridExecutor
-from dcte_sb3.pipeline.plan import CollisionArea, Plan, StageReport
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.validate import plan_faults
+from dcte_sb3.plans.plan import CollisionArea, Plan, StageReport
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.validate import plan_faults
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.execute import Execution, GridExecutor
 from dcte_sb3.world.scenario import ObstacleEvent, Scenario
 
 
@@ -55,7 +56,7 @@ class Pipeline(ABC):
 
     def declared_assists(self, agent) -> dict[str, tuple[str, ...]]:
         """Per stage, the assists its learners are told with ``agent``
-        (:mod:`dcte_sb3.pipeline.assists`); none for a pipeline that learns nothing."""
+        (:mod:`dcte_sb3.stages.assists`); none for a pipeline that learns nothing."""
         return {}
 
     @abstractmethod

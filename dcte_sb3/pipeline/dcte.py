@@ -27,9 +27,12 @@ from dataclasses import dataclass, replace
 
 from omegaconf import OmegaConf
 
-from dcte_sb3.pipeline.assists import declared_assists
 from dcte_sb3.pipeline.base import Pipeline
-from dcte_sb3.pipeline.cache import (
+from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts, split_cluster
+from dcte_sb3.plans.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.plans.splice import remove_needless_waits, splice_paths
+from dcte_sb3.runtime.cache import (
     decode_area,
     decode_path,
     decode_report,
@@ -39,12 +42,10 @@ from dcte_sb3.pipeline.cache import (
     encode_report,
     input_digest,
 )
-from dcte_sb3.pipeline.conflicts import cluster_conflicts, detect_conflicts, split_cluster
-from dcte_sb3.pipeline.individual import IndividualPaths
-from dcte_sb3.pipeline.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
-from dcte_sb3.pipeline.problem import PlanningProblem, RunContext
-from dcte_sb3.pipeline.replan import Replan
-from dcte_sb3.pipeline.splice import remove_needless_waits, splice_paths
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.stages.assists import declared_assists
+from dcte_sb3.stages.individual import IndividualPaths
+from dcte_sb3.stages.replan import Replan
 
 
 @dataclass
@@ -238,7 +239,7 @@ def _check_keywords(stage: str, callable_: Callable) -> None:
     after the stage was swapped, say), when the pipeline is built instead of in a worker.
 
     A function whose keywords build a settings dataclass (``**knobs``) names it in a ``settings``
-    attribute, as :func:`~dcte_sb3.pipeline.replan.replan_jointly` does, and the settings are
+    attribute, as :func:`~dcte_sb3.stages.replan.replan_jointly` does, and the settings are
     built here: ``TypeError`` for a knob they do not have, their own ``ValueError`` for a bad
     value."""
     func = getattr(callable_, "func", None)
@@ -257,7 +258,7 @@ def _after_a_return(replan: Callable[..., Replan]) -> Callable[..., Replan]:
     A stage-3 function that plays differently once the rounds go round in a circle says how with
     an ``after_a_return(replan)`` attribute (as it declares its assists with
     ``declared_assists``), so that the rounds name no stage 3; any other stage 3 stays as it is.
-    :func:`~dcte_sb3.pipeline.replan.replan_jointly`'s turns ``alone_first`` off and
+    :func:`~dcte_sb3.stages.replan.replan_jointly`'s turns ``alone_first`` off and
     ``confirm_idle_partners`` on."""
     adapt = getattr(getattr(replan, "func", replan), "after_a_return", None)
     return replan if adapt is None else adapt(replan)

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from dcte_sb3.envs.grid_world import ROBOT_COLOURS
-from dcte_sb3.pipeline.conflicts import positions_over_time
-from dcte_sb3.pipeline.plan import CollisionArea, Plan
+from dcte_sb3.envs.rendering import ROBOT_COLOURS
+from dcte_sb3.plans.conflicts import positions_over_time
+from dcte_sb3.plans.plan import CollisionArea, Plan
 from dcte_sb3.world.scenario import ObstacleEvent, Scenario
 
 FREE, OBSTACLE, NEW_OBSTACLE, AREA, GRID_LINE, TEXT = range(6)

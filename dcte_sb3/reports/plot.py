@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from dcte_sb3.pipeline.plan import CollisionArea, Plan  # noqa: E402
+from dcte_sb3.plans.plan import CollisionArea, Plan  # noqa: E402
 from dcte_sb3.world.scenario import ObstacleEvent, Scenario  # noqa: E402
 
 

@@ -7,8 +7,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from dcte_sb3.pipeline.assists import merge_assists
 from dcte_sb3.pipeline.base import PipelineResult
+from dcte_sb3.stages.assists import merge_assists
 from dcte_sb3.world.grid import distance_map
 from dcte_sb3.world.scenario import Scenario
 
@@ -59,7 +59,7 @@ def result_record(
         "wall_time_s": round(wall_time_s, 4),
         "env_steps": result.env_steps,
         "stages": [stage.to_dict() for stage in result.stages],
-        # what the learners were told besides their rewards, over all stages (dcte_sb3.pipeline.assists)
+        # what the learners were told besides their rewards, over all stages (dcte_sb3.stages.assists)
         "assists": merge_assists(stage.details for stage in result.stages),
         "collision_areas": [
             {

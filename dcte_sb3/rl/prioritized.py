@@ -13,10 +13,10 @@ from gymnasium import spaces
 
 from dcte_sb3.rl.buffers import (
     PrioritizedDictReplayBuffer,
-    PrioritizedNStepReplayBuffer,
     PrioritizedReplayBuffer,
     PrioritizedSampling,
 )
+from dcte_sb3.rl.nstep_buffers import PrioritizedNStepReplayBuffer
 
 
 class PrioritizedOffPolicy:

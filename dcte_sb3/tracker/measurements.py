@@ -41,19 +41,10 @@ class TrackMeasurements:
         self._cte_sq[robot] += error * error
         self._cte_samples[robot] += 1
 
-    def contacts_and_distance(
-        self,
-        client,
-        plane: int,
-        robot_index: dict[int, int],
-        obstacles: dict[int, Cell],
-        bodies: Sequence[int],
-        positions: list[tuple[float, float]],
-        cell_m: float,
-        sim_time_s: float,
-        step: int,
+    def count_contacts(
+        self, client, plane: int, robot_index: dict[int, int], obstacles: dict[int, Cell], sim_time_s: float, step: int
     ) -> None:
-        """Contacts (counted once per touch) and the closest robot-robot distance after a tick."""
+        """The contacts after a tick, each counted once per touch (the ground plane aside)."""
         touching = set()
         for point in client.getContactPoints():
             a, b = point[1], point[2]
@@ -74,6 +65,11 @@ class TrackMeasurements:
                     f"at {sim_time_s:.2f} s (step {step})"
                 )
         self._touching = touching
+
+    def closest_approach(
+        self, client, bodies: Sequence[int], positions: list[tuple[float, float]], cell_m: float
+    ) -> None:
+        """The closest robot-robot distance so far, after a tick."""
         # Two bodies are at least their centre distance minus both footprint radii apart, so a
         # pair that cannot beat the closest approach so far is not asked for its closest points.
         reach = 2 * cell_m if self.min_distance is None else self.min_distance

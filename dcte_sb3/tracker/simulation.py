@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dcte_sb3.pipeline.execute import Execution, executed_prefix
-from dcte_sb3.pipeline.plan import Plan, StageReport
-from dcte_sb3.pipeline.problem import PlanningProblem
+from dcte_sb3.plans.plan import Plan, StageReport
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.stages.execute import Execution, executed_prefix
 from dcte_sb3.tracker.lidar import blocked_ways
 from dcte_sb3.tracker.limo import Limo
 from dcte_sb3.tracker.measurements import TrackMeasurements
@@ -232,17 +232,11 @@ class Simulation:
                 self._p.stepSimulation()
             elapsed += tick_s
             self.sim_time_s += tick_s
-            self.measurements.contacts_and_distance(
-                self._p,
-                self._plane,
-                self._robot_index,
-                self._obstacles,
-                [robot.body for robot in self.robots],
-                positions,
-                self.cell,
-                self.sim_time_s,
-                self.t + 1,
+            measured = self.measurements
+            measured.count_contacts(
+                self._p, self._plane, self._robot_index, self._obstacles, self.sim_time_s, self.t + 1
             )
+            measured.closest_approach(self._p, [robot.body for robot in self.robots], positions, self.cell)
             if self._renderer is not None:
                 self._renderer.capture_if_due(self.sim_time_s, self.t, self.robots, self._remaining)
         self.measurements.step_finished(targets, moving, self.sim_time_s)

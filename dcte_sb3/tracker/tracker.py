@@ -18,9 +18,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dcte_sb3.pipeline.execute import Execution
-from dcte_sb3.pipeline.plan import Plan
-from dcte_sb3.pipeline.problem import PlanningProblem
+from dcte_sb3.plans.plan import Plan
+from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.stages.execute import Execution
 from dcte_sb3.tracker.controller import WaypointController
 from dcte_sb3.tracker.record import TRACK_FILE, RobotTrack, TrackRecord, write_track
 from dcte_sb3.tracker.simulation import STAGE, Simulation

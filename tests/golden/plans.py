@@ -76,8 +76,8 @@ def window_replans() -> dict[str, Any]:
     import torch
 
     from dcte_sb3.config import load_group_config
-    from dcte_sb3.pipeline.conflicts import detect_conflicts
-    from dcte_sb3.pipeline.problem import RunContext
+    from dcte_sb3.plans.conflicts import detect_conflicts
+    from dcte_sb3.runtime.context import RunContext
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from stage3_windows import STORED_WINDOWS, stored_windows

@@ -1,8 +1,8 @@
 # Stage 1 by one goal-conditioned PERDQN per map, shared by all robots: trained once over random
 # start and goal pairs and kept in cache_dir, so later runs on the same map train nothing; a
-# robot whose greedy rollout fails trains on its own (dcte_sb3.pipeline.shared_policy).
+# robot whose greedy rollout fails trains on its own (dcte_sb3.stages.shared_policy).
 #   dcte-run pipeline/plan_individually=shared_policy
-_target_: dcte_sb3.pipeline.shared_policy.learn_shared_policy_paths
+_target_: dcte_sb3.stages.shared_policy.learn_shared_policy_paths
 _partial_: true
 timesteps: 300000          # the policy's training budget (env steps over all its random tasks)
 cache_dir: runs/shared_policies

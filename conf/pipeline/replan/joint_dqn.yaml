@@ -1,6 +1,6 @@
 # Stage 3: the robots of a group (pipeline.max_robots at most) replan jointly with a
 # joint-action PERDQN (5 actions each) inside their collision area. Each knob's full meaning is in
-# JointReplanSettings (dcte_sb3/pipeline/replan/settings.py; docs/configuration.md); the
+# JointReplanSettings (dcte_sb3/stages/replan/settings.py; docs/configuration.md); the
 # measurements behind the defaults are in benchmarks/notes/2026-12-24-experiment-log.md.
 # Each heuristic is a part switched by its own group, e.g.
 #   dcte-run pipeline/replan/parts/reroute=off pipeline/replan/parts/alone=first
@@ -14,7 +14,7 @@ defaults:
   - parts/search_steering: "on"
   - _self_
 
-_target_: dcte_sb3.pipeline.replan.replan_jointly
+_target_: dcte_sb3.stages.replan.replan_jointly
 _partial_: true
 margin: 2                          # cells and steps around the conflicts on the first attempt
 growth: 1                          # added to the margin after seeds_per_area attempts

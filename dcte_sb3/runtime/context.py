@@ -1,4 +1,5 @@
-"""The planning problem every stage works on, and the context a run gives them."""
+"""The context a run hands every stage: its agent config, seed, workers, run directory, cache,
+deadline and the trainer of stage 3's attempts."""
 
 from __future__ import annotations
 
@@ -7,40 +8,11 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any
 
-import numpy as np
 from omegaconf import DictConfig
 
 from dcte_sb3.deadline import Deadline
-from dcte_sb3.pipeline.cache import StageCache
-from dcte_sb3.pipeline.workers import LocalWorkers, Workers
-from dcte_sb3.world.grid import Cell
-from dcte_sb3.world.scenario import DEFAULT_CELL_SIZE_M, Scenario
-
-
-@dataclass(frozen=True, eq=False)
-class PlanningProblem:
-    """A grid and each robot's start and goal. Unlike a :class:`Scenario` a robot may already
-    stand on its goal, as robots do when new obstacles send the pipeline back to planning."""
-
-    grid: np.ndarray
-    starts: tuple[Cell, ...]
-    goals: tuple[Cell, ...]
-    cell_size_m: float = DEFAULT_CELL_SIZE_M
-    base_grid: np.ndarray | None = None
-    """The scenario's map before obstacle events (``None``: ``grid``), by which per-map
-    artifacts such as a shared stage-1 policy are found again after an event."""
-
-    @property
-    def map_grid(self) -> np.ndarray:
-        return self.grid if self.base_grid is None else self.base_grid
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> PlanningProblem:
-        return cls(scenario.grid, tuple(scenario.starts), tuple(scenario.goals), scenario.cell_size_m)
-
-    @property
-    def n_robots(self) -> int:
-        return len(self.starts)
+from dcte_sb3.runtime.cache import StageCache
+from dcte_sb3.runtime.workers import LocalWorkers, Workers
 
 
 @dataclass(frozen=True)
