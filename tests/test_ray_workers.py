@@ -35,9 +35,21 @@ def test_a_task_sends_back_its_files_only_where_it_does_not_share_the_run_direct
     assert result == "B.ZIP" and files == {"models/b.zip": b"weights"}
 
 
+@pytest.mark.parametrize(
+    "address", [None, "auto", "local", "localhost:6379", "10.0.0.7:6379", "[::1]:6379", "ray://head-node:10001"]
+)
+def test_every_address_ray_init_takes_is_accepted(address):
+    assert RayWorkers(address=address).address == address
+    assert RayWorkers(address=address).starts_local_ray == (address in (None, "local"))
+
+
+@pytest.mark.parametrize("address", ["localhost", "ray://head", "head:0", "head:70000", "http://head:6379", "auto "])
+def test_an_address_ray_init_would_not_take_is_refused(address):
+    with pytest.raises(ValueError, match="workers.address must be null, auto, local, the head's host:port or a ray://"):
+        RayWorkers(address=address)
+
+
 def test_bad_ray_settings_are_refused():
-    with pytest.raises(ValueError, match="workers.address must be null, auto or a ray:// URL"):
-        RayWorkers(address="localhost:6379")
     with pytest.raises(ValueError, match="num_cpus_per_task must be positive"):
         RayWorkers(num_cpus_per_task=0)
 
@@ -105,4 +117,7 @@ def test_a_ray_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, local
 def test_a_bad_worker_address_is_bad_input(tmp_path):
     completed = dcte_run(tmp_path / "run", "workers=ray", "workers.address=localhost")
     assert completed.returncode == 2
-    assert completed.stderr.strip() == "dcte-run: workers.address must be null, auto or a ray:// URL, got 'localhost'"
+    assert completed.stderr.strip() == (
+        "dcte-run: workers.address must be null, auto, local, the head's host:port or a ray://host:port URL, "
+        "got 'localhost'"
+    )

@@ -2,8 +2,10 @@
 
 Ray is imported only when a run with these workers first sends work (``pip install
 'dcte_sb3[ray]'``). ``address`` is ``None`` for a Ray started in this process (``num_cpus`` CPUs,
-default all), ``"auto"`` to join the cluster this machine belongs to, or a ``ray://host:port``
-URL. The nodes need the same dcte_sb3 installed.
+default all; ``"local"`` starts a new one even if another runs), ``"auto"`` to join the cluster
+this machine belongs to, the head's ``host:port`` (the address ``ray start --head`` prints), or a
+``ray://host:port`` URL (Ray Client): what ``ray.init(address=...)`` takes. The nodes need the
+same dcte_sb3 installed.
 
 Files: a task writes its models and TensorBoard files to the run directory's path on its node.
 When that node shares the run directory with this one (a local Ray, or a cluster on a shared
@@ -21,6 +23,7 @@ paths here as with ``workers=local``.
 from __future__ import annotations
 
 import os
+import re
 import secrets
 import signal
 import time
@@ -62,11 +65,28 @@ def _shares_run_dir(output_dir: Path, token: str | None) -> bool:
         return False
 
 
+# host:port, the host a name, an IPv4 address or a bracketed IPv6 one; optionally as ray://
+_ADDRESS = re.compile(r"(ray://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})")
+
+
+def check_ray_address(address: str | None) -> None:
+    """Refuse, in one line, an address ``ray.init`` would not take: it takes ``None``,
+    ``"auto"``, ``"local"``, ``host:port`` and ``ray://host:port``."""
+    if address is None or address in ("auto", "local"):
+        return
+    match = _ADDRESS.fullmatch(str(address))
+    if match is None or not 0 < int(match[3]) < 65536:
+        raise ValueError(
+            f"workers.address must be null, auto, local, the head's host:port or a ray://host:port URL, got {address!r}"
+        )
+
+
 @dataclass
 class RayWorkers:
     """Stage work as Ray tasks; see the module docstring.
 
-    :param address: ``None`` (a local Ray), ``"auto"`` or a ``ray://`` URL.
+    :param address: ``None`` or ``"local"`` (a local Ray), ``"auto"``, the head's ``host:port``,
+        or a ``ray://host:port`` URL.
     :param num_cpus_per_task: CPUs Ray reserves for each task (each runs one torch thread).
     :param num_cpus: CPUs of a local Ray (``None``: all); ignored when joining a cluster.
     :param max_in_flight: tasks submitted at once (``None``: all of them, and Ray queues them).
@@ -83,8 +103,7 @@ class RayWorkers:
     _markers: set[Path] = field(default_factory=set, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.address is not None and self.address != "auto" and not str(self.address).startswith("ray://"):
-            raise ValueError(f"workers.address must be null, auto or a ray:// URL, got {self.address!r}")
+        check_ray_address(self.address)
         if not self.num_cpus_per_task > 0:
             raise ValueError(f"workers.num_cpus_per_task must be positive, got {self.num_cpus_per_task}")
         for key in ("num_cpus", "max_in_flight"):
@@ -96,6 +115,11 @@ class RayWorkers:
     def runs_in_process(self) -> bool:
         return False
 
+    @property
+    def starts_local_ray(self) -> bool:
+        """Whether the run starts a Ray of its own (and shuts it down at its end)."""
+        return self.address in (None, "local")
+
     def _ray(self):
         try:
             import ray
@@ -103,7 +127,7 @@ class RayWorkers:
             raise RuntimeError("workers=ray needs Ray: pip install 'dcte_sb3[ray]'") from None
         if not ray.is_initialized():
             options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
-            if self.address is None:
+            if self.starts_local_ray:
                 options["num_cpus"] = self.num_cpus
             # ray.init installs its own SIGTERM handler, which exits at once; the run's handler
             # must stay, so that SIGTERM cancels the tasks and records an interrupted run.
@@ -154,7 +178,7 @@ class RayWorkers:
             # Cancelling them as well races with a task that finishes at that moment, a Ray bug
             # that aborts the driver before its exit status (ray-project/ray#54798); tasks on a
             # cluster outlive the driver, so there they are cancelled.
-            if not (self._started_ray and self.address is None):
+            if not (self._started_ray and self.starts_local_ray):
                 for ref in running:
                     ray.cancel(ref, force=True)
             raise
