@@ -15,6 +15,7 @@ The layers, each importing only those before it:
 - and beside them ``config`` (where the Hydra configs live), ``deadline`` (a run's time
   budget), ``memory`` (a run's peak memory).
 """
+
 from dcte_sb3 import envs as envs
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv
 from dcte_sb3.rl import (

@@ -5,12 +5,12 @@ import sys
 import time
 
 import pytest
-from test_stage3_windows import agent, corridor
+from stage3_cases import agent, corridor
 
 from dcte_sb3.deadline import TimeLimitReached
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.runtime import workers
-from dcte_sb3.runtime.ahead import PresumedFailed, fork_ahead, settled_in_fork
+from dcte_sb3.runtime.ahead import PRESUMED, PresumedFailed, fork_ahead, settled_in_fork, trained_ahead
 from dcte_sb3.runtime.context import RunContext
 from dcte_sb3.runtime.workers import run_jobs, spare_workers_tracked, take_spare_worker
 from dcte_sb3.stages.replan import replan_jointly
@@ -30,6 +30,31 @@ def _ahead(outcome):
             raise outcome from None
         return outcome
     return fork.outcome()
+
+
+def test_a_trainer_trained_ahead_without_a_spare_worker_trains_alone():
+    calls = []
+
+    def trainer(*args, **kwargs):
+        calls.append((args, kwargs))
+        return "result"
+
+    assert not spare_workers_tracked()
+    assert trained_ahead(trainer, "presumed")(1, total_timesteps=8) == ("result", None)
+    assert calls == [((1,), {"total_timesteps": 8, "callback": None})]
+
+
+def test_a_trainer_trained_ahead_gives_the_presumed_result_where_its_fork_stops():
+    def stopped_in_the_fork(*args, **kwargs):
+        raise PresumedFailed
+
+    assert trained_ahead(stopped_in_the_fork, "presumed")() == ("presumed", PRESUMED)
+
+    def crashed(*args, **kwargs):
+        raise ValueError("bad window")
+
+    with pytest.raises(ValueError, match="bad window"):
+        trained_ahead(crashed, "presumed")()
 
 
 def test_the_trainer_takes_what_its_fork_returns_or_raises():

@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-from dcte_sb3.runtime.workers import give_back_worker, take_spare_worker
+from dcte_sb3.runtime.workers import give_back_worker, spare_workers_tracked, take_spare_worker
 
 _PR_SET_PDEATHSIG = 1
 Function = TypeVar("Function", bound=Callable[..., Any])
@@ -188,3 +188,32 @@ class TrainAhead(BaseCallback):
                 self._refused = True
                 give_back_worker()
         return True
+
+
+#: what a trainer :func:`trained_ahead` wraps gives back in the fork, beside the presumed result
+PRESUMED = object()
+
+
+def trained_ahead(trainer: Callable[..., Any], presumed: Any) -> Callable[..., tuple[Any, Any]]:
+    """``trainer`` (:func:`~dcte_sb3.rl.training.train_on_grid`'s arguments, ``callback``
+    among them) with a spare worker going on ahead of its training, if the run has one.
+
+    The wrapped trainer gives the training's result and the fork gone on ahead of it
+    (``None``: none went), and, in the fork itself, ``presumed`` (a result that learned no
+    plan) and :data:`PRESUMED`. A training that raises ends its fork first."""
+
+    @wraps(trainer)
+    def train(*args: Any, **kwargs: Any) -> tuple[Any, Any]:
+        ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
+        try:
+            result = trainer(*args, callback=ahead, **kwargs)
+        except PresumedFailed as stopped:
+            left_behind(stopped)
+            return presumed, PRESUMED
+        except BaseException:
+            if ahead is not None and ahead.fork is not None:
+                ahead.fork.cancel()
+            raise
+        return result, None if ahead is None else ahead.fork
+
+    return train

@@ -1,4 +1,4 @@
-"""One attempt's training, a spare worker going on ahead of it (train-ahead), and the stage report."""
+"""One attempt's training (the run's trainer, trained ahead by the run-time layer) and the stage report."""
 
 from __future__ import annotations
 
@@ -14,9 +14,8 @@ from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.plans.plan import CollisionArea, StageReport
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import TrainingResult, train_on_grid
-from dcte_sb3.runtime.ahead import PresumedFailed, TrainAhead, can_fork, left_behind
+from dcte_sb3.runtime.ahead import trained_ahead
 from dcte_sb3.runtime.context import RunContext
-from dcte_sb3.runtime.workers import spare_workers_tracked
 from dcte_sb3.stages.assists import AssistLog
 from dcte_sb3.stages.replan.area import STAGE, Replan, joint_budget
 
@@ -37,44 +36,29 @@ class Training:
     refine: Callable[[GreedyRollout], GreedyRollout]
 
 
-#: the "fork" :func:`train_attempt` gives back in a process that went on ahead of the attempt
-PRESUMED = object()
-
-
 def train_attempt(training: Training, context: RunContext) -> tuple[TrainingResult, Any]:
-    """Train one attempt, a spare worker going on ahead of it if there is one (presuming that it
-    learns no plan: :mod:`dcte_sb3.runtime.ahead`). Gives the result and the fork gone on ahead
-    (``None``: none), or, in the fork itself, a presumed failure and ``PRESUMED``."""
-    ahead = TrainAhead() if can_fork() and spare_workers_tracked() else None
+    """Train one attempt with the run's trainer, trained ahead (:func:`trained_ahead`): gives
+    the result and the fork gone on ahead (``None``: none), or, in the fork itself, a presumed
+    failure and ``PRESUMED``."""
     agent, name = training.agent, training.name
-    try:
-        result = (context.trainer or train_on_grid)(
-            training.make_env,
-            training.make_model,
-            total_timesteps=joint_budget(int(agent.joint_timesteps), training.area),
-            n_envs=int(agent.n_envs),
-            seed=training.seed,
-            check_freq=int(agent.early_stopping.check_freq),
-            patience=training.patience,
-            tensorboard_log=context.tensorboard_dir,
-            tb_log_name=name,
-            progress_bar=context.progress_bar,
-            model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
-            deadline=context.deadline,
-            lowest_cost=training.lowest_cost,
-            give_up_after=training.give_up_after,
-            refine=training.refine,
-            callback=ahead,
-        )
-    except PresumedFailed as stopped:
-        left_behind(stopped)
-        return _PRESUMED_FAILURE, PRESUMED
-    except BaseException:
-        if ahead is not None and ahead.fork is not None:
-            ahead.fork.cancel()
-        raise
-    # the fork gone on ahead of this attempt, in the process that trained it
-    return result, None if ahead is None else ahead.fork
+    train = trained_ahead(context.trainer or train_on_grid, _PRESUMED_FAILURE)
+    return train(
+        training.make_env,
+        training.make_model,
+        total_timesteps=joint_budget(int(agent.joint_timesteps), training.area),
+        n_envs=int(agent.n_envs),
+        seed=training.seed,
+        check_freq=int(agent.early_stopping.check_freq),
+        patience=training.patience,
+        tensorboard_log=context.tensorboard_dir,
+        tb_log_name=name,
+        progress_bar=context.progress_bar,
+        model_path=None if context.models_dir is None else str(context.models_dir / f"{name}.zip"),
+        deadline=context.deadline,
+        lowest_cost=training.lowest_cost,
+        give_up_after=training.give_up_after,
+        refine=training.refine,
+    )
 
 
 def record_training_assists(assists: AssistLog, result: TrainingResult, searched: bool) -> None:
