@@ -8,6 +8,7 @@ from __future__ import annotations
 import functools
 import time
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -15,6 +16,7 @@ from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.plans.plan import CollisionArea
 from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import TrainingResult
+from dcte_sb3.runtime.ahead import PRESUMED
 from dcte_sb3.stages.individual import robot_seed
 from dcte_sb3.stages.replan.area import Replan, pairs
 from dcte_sb3.stages.replan.parts.alone import AloneArea, alone_first, robot_alone
@@ -25,7 +27,6 @@ from dcte_sb3.stages.replan.parts.rests import rest_rewards
 from dcte_sb3.stages.replan.plan_check import judged
 from dcte_sb3.stages.replan.search import exploration_from_search, patience_from_search, search_area
 from dcte_sb3.stages.replan.training import (
-    PRESUMED,
     Training,
     discard_later_attempts,
     record_training_assists,
@@ -57,26 +58,45 @@ class Attempt:
     lowest_cost: int | None = None
 
 
-def prepare(group: GroupReplanning, attempt: Attempt) -> Replan | object | None:
-    """The area's search and the parts it gates, before the attempt trains: ``SKIP`` for an
-    area left untrained, a :class:`Replan` where the group was rerouted, else ``None``."""
-    if group.splitting:
-        # the robots alone are searched instead: the joint search said its piece before
-        with group.assists.timed("robot_alone_by_search"):
-            attempt.alone = robot_alone(group, attempt)
-        if attempt.alone is None:
-            return group.skip_area(
-                attempt, "no robot of the group has a plan alone in this area (exhaustive search): not trained"
-            )
-        return None
-    skipped = _search_jointly(group, attempt)
-    if skipped is not None:
-        return skipped
-    rerouted = reroute_group(group, attempt)
-    if rerouted is not None:
-        return rerouted
+#: a part's hook before an attempt trains: ``SKIP`` (the area is left untrained), a
+#: :class:`Replan` (the group's replanning ends with it), or ``None`` (on to the next hook)
+BeforeTraining = Callable[["GroupReplanning", Attempt], "Replan | object | None"]
+
+
+def _robot_alone(group: GroupReplanning, attempt: Attempt) -> object | None:
+    """Once the group has split: the robot alone, searched instead of the group (the joint
+    search said its piece before); ``SKIP`` if no robot has a plan alone in the area."""
+    with group.assists.timed("robot_alone_by_search"):
+        attempt.alone = robot_alone(group, attempt)
+    if attempt.alone is None:
+        return group.skip_area(
+            attempt, "no robot of the group has a plan alone in this area (exhaustive search): not trained"
+        )
+    return None
+
+
+def _alone_first(group: GroupReplanning, attempt: Attempt) -> None:
     alone_first(group, attempt)
     attempt.first_alone = attempt.alone is not None
+
+
+def before_training(group: GroupReplanning) -> tuple[BeforeTraining, ...]:
+    """The hooks an attempt passes before it trains, in order: the area's joint env and search
+    (with the blocking robot), the ways round resting robots, and one robot alone first; once
+    the group has split, its robot alone instead. Each part decides for itself, from the
+    settings and the group's state, whether it has anything to do."""
+    if group.splitting:
+        return (_robot_alone,)
+    return (_search_jointly, reroute_group, _alone_first)
+
+
+def prepare(group: GroupReplanning, attempt: Attempt) -> Replan | object | None:
+    """The hooks before the attempt trains (:func:`before_training`): ``SKIP`` for an area left
+    untrained, a :class:`Replan` where the group was rerouted, else ``None``."""
+    for hook in before_training(group):
+        outcome = hook(group, attempt)
+        if outcome is not None:
+            return outcome
     return None
 
 

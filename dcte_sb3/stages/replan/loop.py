@@ -76,9 +76,10 @@ def replan_jointly(
     """Joint PERDQN replanning of ``cluster`` in its collision area; see the module docstring.
 
     One attempt after another: the schedule (:meth:`GroupReplanning.next_attempt`) picks the area and
-    whether the group or one robot alone trains; the area's search and the parts it gates
-    (:func:`prepare`) may skip the area, reroute the group or pick the robot alone; the attempt
-    trains (:func:`training_of`, :func:`train_attempt`) and a learned plan ends the replanning
+    whether the group or one robot alone trains; the hooks before training (:func:`prepare` over
+    :func:`~dcte_sb3.stages.replan.attempt.before_training`: the area's search, the parts it
+    gates) may skip the area, reroute the group or pick the robot alone; the attempt trains
+    (:func:`training_of`, :func:`train_attempt`) and a learned plan ends the replanning
     (:func:`finish`).
 
     :param knobs: the fields of :class:`~dcte_sb3.stages.replan.settings.JointReplanSettings`,
