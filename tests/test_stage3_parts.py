@@ -5,7 +5,7 @@ import functools
 from dataclasses import replace
 
 import pytest
-from test_stage3_windows import agent, corridor
+from stage3_cases import agent, corridor
 
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.rl.agent import joint_agent
