@@ -1,11 +1,16 @@
 import pytest
+from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
 from omegaconf import OmegaConf, open_dict
 
 from dcte_sb3 import PERDQN, PERQRDQN, PrioritizedReplayBuffer
-from dcte_sb3.config import load_group_config
+from dcte_sb3.config import CONF_DIR, load_group_config
 from dcte_sb3.envs import scenario_env
 from dcte_sb3.rl.agent import env_options, joint_agent, model_factory
 from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import LocalWorkers
+from dcte_sb3.stages.execute import GridExecutor
 from dcte_sb3.stages.individual import exploring_starts, single_robot_envs
 
 
@@ -114,3 +119,19 @@ def test_a_training_without_any_solved_rollout_gives_up_at_give_up_after(paper3)
             total_timesteps=100,
             give_up_after=0,
         )
+
+
+@pytest.mark.slow
+def test_the_paper_preset_solves_paper3_at_a_seed_whose_robots_all_learn(paper3):
+    """The paper's own recipe end to end (``agent=paper``, the default pipeline), at seed 1: its
+    three stage-1 trainings reach their first solved rollout within 2,000 of their 16,000 steps
+    on the machine of ``benchmarks/notes/2026-12-25-paper-stage1.md``, a wide margin. Seven of
+    20 seeds end in stage 1 there (a robot that reaches its goal at most 4 times), and which
+    seeds do depends on the machine's floating point, so a fixed seed is all a test can hold."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+        cfg = compose("config", overrides=["agent=paper", "seed=1"])
+    pipeline = instantiate(cfg.pipeline, _convert_="all")
+    context = RunContext(agent=cfg.agent, seed=1, workers=LocalWorkers(2))
+    result = pipeline.run(paper3, context, GridExecutor())
+    assert result.success, result.failure
+    assert result.plan.sum_of_costs <= 29  # the optimum is 28
