@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -121,3 +122,57 @@ def test_a_bad_worker_address_is_bad_input(tmp_path):
         "dcte-run: workers.address must be null, auto, local, the head's host:port or a ray://host:port URL, "
         "got 'localhost'"
     )
+
+
+@pytest.mark.slow
+def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file_home(
+    tmp_path, monkeypatch, local_reference
+):
+    """A head and a worker node (one CPU each, Ray's own ``cluster_utils``) on this machine. The
+    worker node's processes start in another directory, so the run's relative run directory is
+    another place there, as on a node that does not share the run's file system: its files must
+    come back with its results."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+    from ray.cluster_utils import Cluster
+
+    from dcte_sb3.cli.run import EXIT_SUCCESS  # noqa: F401  (registers the config resolvers)
+    from dcte_sb3.config import CONF_DIR
+    from dcte_sb3.runtime.cache import CACHE_DIR, StageCache
+    from dcte_sb3.runtime.context import RunContext
+
+    if ray.is_initialized():
+        ray.shutdown()
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+    elsewhere = tmp_path / "node2"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    cluster.add_node(num_cpus=1)
+    monkeypatch.chdir(tmp_path)
+    workers = RayWorkers(address=cluster.address)
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
+            cfg = compose("config", overrides=["seed=0"])
+        run_dir = Path("run")
+        context = RunContext(
+            agent=cfg.agent, seed=0, workers=workers, run_dir=run_dir, cache=StageCache(run_dir / CACHE_DIR)
+        )
+        result = instantiate(cfg.pipeline, _convert_="all").run(
+            instantiate(cfg.scenario, _convert_="all"), context, instantiate(cfg.tracker, _convert_="all")
+        )
+        nodes = len(ray.nodes())
+    finally:
+        workers.close()
+        ray.shutdown()
+        cluster.shutdown()
+    assert nodes == 2 and result.success
+    assert [[list(cell) for cell in path] for path in result.plan.paths] == local_reference["paths"]
+    # the worker node's tasks wrote where its processes stand; every one of those files is home
+    away = [path for path in (elsewhere / "run").rglob("*") if path.is_file()]
+    assert any(path.suffix == ".zip" for path in away), "no task ran on the worker node"
+    for path in away:
+        assert (tmp_path / "run" / path.relative_to(elsewhere / "run")).read_bytes() == path.read_bytes()
+    home = tmp_path / "run"
+    assert {path.name for path in (home / "models").glob("*.zip")} >= {f"stage1_robot{r}.zip" for r in (1, 2, 3)}
+    assert len(list((home / "cache").glob("stage1_robot*.json"))) == 3
+    assert not (home / MARKER).exists()
