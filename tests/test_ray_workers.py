@@ -29,10 +29,10 @@ def write_model(job):
 
 def test_a_task_sends_back_its_files_only_where_it_does_not_share_the_run_directory(tmp_path):
     (tmp_path / MARKER).write_text("token-of-this-run")
-    assert call_and_collect(write_model, (tmp_path, "a.zip"), str(tmp_path), "token-of-this-run") == ("A.ZIP", {})
+    assert call_and_collect(write_model, (tmp_path, "a.zip"), str(tmp_path), "token-of-this-run")[:2] == ("A.ZIP", {})
     # another node: no marker with this run's token there, so the files travel with the result
     elsewhere = tmp_path / "node2"
-    result, files = call_and_collect(write_model, (elsewhere, "b.zip"), str(elsewhere), "token-of-this-run")
+    result, files, _ = call_and_collect(write_model, (elsewhere, "b.zip"), str(elsewhere), "token-of-this-run")
     assert result == "B.ZIP" and files == {"models/b.zip": b"weights"}
 
 
@@ -82,6 +82,8 @@ def test_workers_ray_gives_the_paths_of_workers_local_and_its_files_land_in_the_
     assert list((run_dir / "tensorboard").glob("stage1_robot1_1/events.out.tfevents.*"))
     assert len(list((run_dir / "cache").glob("stage1_robot*.json"))) == 3
     assert not (run_dir / MARKER).exists()
+    # one local node ran every task: stage 1's three robots and stage 3's groups
+    assert len(result["tasks_per_node"]) == 1 and sum(result["tasks_per_node"].values()) >= 4
 
 
 @pytest.mark.slow
@@ -160,12 +162,14 @@ def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file
         result = instantiate(cfg.pipeline, _convert_="all").run(
             instantiate(cfg.scenario, _convert_="all"), context, instantiate(cfg.tracker, _convert_="all")
         )
-        nodes = len(ray.nodes())
+        nodes = {node["NodeID"] for node in ray.nodes()}
     finally:
         workers.close()
         ray.shutdown()
         cluster.shutdown()
-    assert nodes == 2 and result.success
+    assert len(nodes) == 2 and result.success
+    # both nodes ran tasks, and the workers say which ran how many
+    assert set(workers.tasks_per_node) == nodes and sum(workers.tasks_per_node.values()) >= 3
     assert [[list(cell) for cell in path] for path in result.plan.paths] == local_reference["paths"]
     # the worker node's tasks wrote where its processes stand; every one of those files is home
     away = [path for path in (elsewhere / "run").rglob("*") if path.is_file()]

@@ -22,6 +22,7 @@ import traceback
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import hydra
 import torch as th
@@ -179,6 +180,8 @@ class _Job:
     memory: PeakMemory
     #: the job's clock: from before its scenario, pipeline and workers are built
     started: float
+    #: the run's workers; Ray's say how many tasks ran on each node (``tasks_per_node``)
+    workers: Any = None
 
     def record(self, result: PipelineResult, wall_time_s: float | None = None, **extra) -> dict:
         """The run's ``result.json``; its wall time is up to now unless given."""
@@ -193,8 +196,15 @@ class _Job:
             declared_assists={stage: list(names) for stage, names in self.declared.items()},
             time_limit_s=self.time_limit_s,
             peak_memory_mb=self.memory.peak_mb,
+            **_placement(self.workers),
             **extra,
         )
+
+
+def _placement(workers: Any) -> dict[str, Any]:
+    """``result.json``'s ``tasks_per_node`` for workers that know it (Ray's), else nothing."""
+    tasks_per_node = getattr(workers, "tasks_per_node", None)
+    return {} if tasks_per_node is None else {"tasks_per_node": dict(tasks_per_node)}
 
 
 def _job_config(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict, list]:
@@ -250,7 +260,7 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
     variant = run_variant(pipeline.name, choices, task_overrides)
     declared = _declared_assists(pipeline, cfg.agent)
     label = run_label(pipeline.name, variant) + search_tag(name for names in declared.values() for name in names)
-    job = _Job(scenario, pipeline.name, int(cfg.seed), label, variant, declared, limit, memory, started)
+    job = _Job(scenario, pipeline.name, int(cfg.seed), label, variant, declared, limit, memory, started, workers)
     print(f"dcte-run: {label} on {scenario.name} ({scenario.n_robots} robots), seed {cfg.seed} -> {run_dir}")
     finished: list[StageReport] = []
     try:

@@ -39,23 +39,34 @@ MARKER = ".ray_run_dir"
 
 def call_and_collect(
     function: Callable[[Job], Result], job: Job, output_dir: str | None, token: str | None
-) -> tuple[Result, dict[str, bytes]]:
+) -> tuple[Result, dict[str, bytes], str | None]:
     """What a Ray task runs: ``function(job)``, then the files it wrote under ``output_dir``
-    (relative path -> bytes) when this node does not share that directory with the driver."""
+    (relative path -> bytes) when this node does not share that directory with the driver, and
+    the Ray node it ran on (``None`` outside Ray)."""
     import torch as th
 
     th.set_num_threads(1)
     started = time.time()
     result = function(job)
+    node = _node_id()
     if output_dir is None or _shares_run_dir(Path(output_dir), token):
-        return result, {}
+        return result, {}, node
     root = Path(output_dir)
     written = {}
     for path in root.rglob("*"):
         # one second of slack: some file systems keep modification times to the second
         if path.is_file() and path.name != MARKER and path.stat().st_mtime >= started - 1.0:
             written[str(path.relative_to(root))] = path.read_bytes()
-    return result, written
+    return result, written, node
+
+
+def _node_id() -> str | None:
+    try:
+        import ray
+
+        return ray.get_runtime_context().get_node_id() if ray.is_initialized() else None
+    except ImportError:
+        return None
 
 
 def _shares_run_dir(output_dir: Path, token: str | None) -> bool:
@@ -98,6 +109,9 @@ class RayWorkers:
     num_cpus: int | None = None
     max_in_flight: int | None = None
     name: str = "ray"
+    #: how many tasks ran on each Ray node (its id), over the run: ``result.json``'s
+    #: ``tasks_per_node``
+    tasks_per_node: dict[str, int] = field(default_factory=dict, init=False)
     _started_ray: bool = field(default=False, init=False, repr=False)
     _token: str = field(default_factory=lambda: secrets.token_hex(16), init=False, repr=False)
     _markers: set[Path] = field(default_factory=set, init=False, repr=False)
@@ -166,12 +180,13 @@ class RayWorkers:
                 for ref in done:
                     job = running.pop(ref)
                     try:
-                        result, files = ray.get(ref)
+                        result, files, node = ray.get(ref)
                     except ray.exceptions.RayTaskError as error:
                         # the job's own exception (a time limit, a bad input), as local workers raise it
                         raise error.cause from None
                     if output_dir is not None:
                         _write_files(output_dir, files)
+                    self.tasks_per_node[str(node)] = self.tasks_per_node.get(str(node), 0) + 1
                     finished(job, result)
         except BaseException:
             # A local Ray that this run started stops its tasks when close() shuts it down.
