@@ -2,6 +2,7 @@
 and resume across backends. Skipped only where Ray cannot be installed (make test installs it)."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -126,30 +127,42 @@ def test_a_bad_worker_address_is_bad_input(tmp_path):
     )
 
 
+@pytest.fixture(scope="module")
+def two_nodes(tmp_path_factory):
+    """A head and a worker node on this machine (Ray's own ``cluster_utils``, one CPU each), the
+    worker node's processes started in a directory of their own (given beside the cluster)."""
+    from ray.cluster_utils import Cluster
+
+    if ray.is_initialized():
+        ray.shutdown()
+    elsewhere = tmp_path_factory.mktemp("node2")
+    here = os.getcwd()
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+    os.chdir(elsewhere)
+    try:
+        cluster.add_node(num_cpus=1)
+    finally:
+        os.chdir(here)
+    yield cluster, elsewhere
+    cluster.shutdown()
+
+
 @pytest.mark.slow
 def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file_home(
-    tmp_path, monkeypatch, local_reference
+    tmp_path, monkeypatch, two_nodes, local_reference
 ):
-    """A head and a worker node (one CPU each, Ray's own ``cluster_utils``) on this machine. The
-    worker node's processes start in another directory, so the run's relative run directory is
-    another place there, as on a node that does not share the run's file system: its files must
-    come back with its results."""
+    """The worker node's processes stand in another directory, so the run's relative run
+    directory is another place there, as on a node that does not share the run's file system:
+    its files must come back with its results."""
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
-    from ray.cluster_utils import Cluster
 
     from dcte_sb3.cli.run import EXIT_SUCCESS  # noqa: F401  (registers the config resolvers)
     from dcte_sb3.config import CONF_DIR
     from dcte_sb3.runtime.cache import CACHE_DIR, StageCache
     from dcte_sb3.runtime.context import RunContext
 
-    if ray.is_initialized():
-        ray.shutdown()
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
-    elsewhere = tmp_path / "node2"
-    elsewhere.mkdir()
-    monkeypatch.chdir(elsewhere)
-    cluster.add_node(num_cpus=1)
+    cluster, elsewhere = two_nodes
     monkeypatch.chdir(tmp_path)
     workers = RayWorkers(address=cluster.address)
     try:
@@ -165,8 +178,7 @@ def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file
         nodes = {node["NodeID"] for node in ray.nodes()}
     finally:
         workers.close()
-        ray.shutdown()
-        cluster.shutdown()
+        ray.shutdown()  # this process leaves the cluster; the fixture ends it
     assert len(nodes) == 2 and result.success
     # both nodes ran tasks, and the workers say which ran how many
     assert set(workers.tasks_per_node) == nodes and sum(workers.tasks_per_node.values()) >= 3
@@ -180,3 +192,34 @@ def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file
     assert {path.name for path in (home / "models").glob("*.zip")} >= {f"stage1_robot{r}.zip" for r in (1, 2, 3)}
     assert len(list((home / "cache").glob("stage1_robot*.json"))) == 3
     assert not (home / MARKER).exists()
+
+
+@pytest.mark.slow
+def test_a_cluster_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, two_nodes, local_reference):
+    """``dcte-run`` joins the cluster by the head's host:port; SIGTERM cancels its tasks there
+    and leaves an interrupted result.json, which local workers resume to the local paths."""
+    cluster, _ = two_nodes
+    run_dir = tmp_path / "run"
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", "plot=false"]
+    process = subprocess.Popen(
+        [*command, "workers=ray", f"workers.address={cluster.address}", "workers.max_in_flight=1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 180
+    while not list((run_dir / "cache").glob("stage1_robot*.json")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert json.loads((run_dir / "result.json").read_text())["interrupted"] is True
+    resumed = dcte_run_resume(run_dir)
+    assert resumed.returncode == 0, resumed.stderr
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["resumed"] is True and result["paths"] == local_reference["paths"]
+
+
+def dcte_run_resume(run_dir):
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"resume={run_dir}", "workers=local", "progress_bar=false"]
+    return subprocess.run(command, capture_output=True, text=True, timeout=300)
