@@ -223,3 +223,34 @@ def test_a_cluster_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, t
 def dcte_run_resume(run_dir):
     command = [sys.executable, "-m", "dcte_sb3.cli.run", f"resume={run_dir}", "workers=local", "progress_bar=false"]
     return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.slow
+def test_a_node_that_dies_mid_run_stops_it_as_a_resumable_interruption(tmp_path, two_nodes):
+    """A third node joins, and is killed (its raylet and workers) once every stage-1 training
+    has started: the run ends with exit status 1, one line naming the lost task and how to go
+    on, and an interrupted result.json (what ``resume=`` takes). The last test of the module's
+    cluster: a node fewer after it."""
+    cluster, _ = two_nodes
+    doomed = cluster.add_node(num_cpus=1)
+    run_dir = tmp_path / "run"
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", "plot=false"]
+    # trainings of 20,000 steps without early stopping: long enough to be running when killed
+    long_trainings = ["agent.early_stopping.patience=null", "agent.single_robot_timesteps=20000"]
+    process = subprocess.Popen(
+        [*command, *long_trainings, "workers=ray", f"workers.address={cluster.address}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while len(list((run_dir / "tensorboard").glob("stage1_robot*"))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    cluster.remove_node(doomed, allow_graceful=False)
+    _, stderr = process.communicate(timeout=180)
+    assert process.returncode == 1, stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("dcte-run: workers=ray lost a task: ") and f"resume={run_dir}" in last
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["interrupted"] is True and not result["success"]
+    assert result["failure"].startswith("workers=ray lost a task")

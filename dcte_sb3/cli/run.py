@@ -56,6 +56,7 @@ from dcte_sb3.reports.summary import print_summary
 from dcte_sb3.rl.agent import AgentConfigError
 from dcte_sb3.runtime.cache import CACHE_DIR, StageCache
 from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import WorkersLost
 from dcte_sb3.stages.assists import search_tag
 from dcte_sb3.world import Scenario, ScenarioError
 
@@ -277,6 +278,12 @@ def run(cfg: DictConfig, run_dir: Path) -> int:
         write_result(run_dir, job.record(result, timed_out=True))
         print(f"dcte-run: {error}; finished stages recorded in {run_dir / 'result.json'}", file=sys.stderr)
         print_summary(scenario, result, time.perf_counter() - job.started)
+        return EXIT_FAILED
+    except WorkersLost as error:
+        # A node or worker that died took its task along: the finished stages are kept, as
+        # on an interruption, and resume goes on from them.
+        write_result(run_dir, job.record(PipelineResult(False, None, finished, failure=str(error)), interrupted=True))
+        print(f"dcte-run: {error}; continue with: dcte-run resume={run_dir}", file=sys.stderr)
         return EXIT_FAILED
     except (KeyboardInterrupt, BrokenProcessPool):
         # Ctrl-C or SIGTERM: the finished stages' TensorBoard files and models are already on

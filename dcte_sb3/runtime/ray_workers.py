@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dcte_sb3.runtime.workers import Job, Result
+from dcte_sb3.runtime.workers import Job, Result, WorkersLost
 
 MARKER = ".ray_run_dir"
 
@@ -184,6 +184,10 @@ class RayWorkers:
                     except ray.exceptions.RayTaskError as error:
                         # the job's own exception (a time limit, a bad input), as local workers raise it
                         raise error.cause from None
+                    except (ray.exceptions.NodeDiedError, ray.exceptions.WorkerCrashedError) as error:
+                        # the task's process is gone (Ray does not retry it): stop, resumable
+                        why = str(error).split(". ")[0].rstrip(".")
+                        raise WorkersLost(f"workers=ray lost a task: {why}") from error
                     if output_dir is not None:
                         _write_files(output_dir, files)
                     self.tasks_per_node[str(node)] = self.tasks_per_node.get(str(node), 0) + 1

@@ -133,6 +133,11 @@ def run_jobs(
         pool.shutdown(wait=False, cancel_futures=True)
 
 
+class WorkersLost(RuntimeError):
+    """A job's process was lost, not failed (a Ray node died, a worker crashed): the run stops
+    as an interrupted one, resumable from its finished stages."""
+
+
 class Workers(Protocol):
     """Where a run's independent stage work goes."""
 
