@@ -87,12 +87,12 @@ def test_workers_ray_gives_the_paths_of_workers_local_and_its_files_land_in_the_
     assert len(result["tasks_per_node"]) == 1 and sum(result["tasks_per_node"].values()) >= 4
 
 
-@pytest.mark.slow
-def test_a_ray_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, local_reference):
-    run_dir = tmp_path / "run"
-    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false"]
+def stopped_by_sigterm(run_dir, *overrides):
+    """A ``workers=ray`` run (one task at a time) sent SIGTERM once stage 1's first robot is
+    cached; the process and its stderr."""
+    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", "plot=false"]
     process = subprocess.Popen(
-        [*command, "plot=false", "workers=ray", "workers.num_cpus=2", "workers.max_in_flight=1"],
+        [*command, "workers=ray", "workers.max_in_flight=1", *overrides],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -102,6 +102,13 @@ def test_a_ray_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, local
         time.sleep(0.2)
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=120)
+    return process, stderr
+
+
+@pytest.mark.slow
+def test_a_ray_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, local_reference):
+    run_dir = tmp_path / "run"
+    process, stderr = stopped_by_sigterm(run_dir, "workers.num_cpus=2")
     assert process.returncode == 130, stderr
     interrupted = json.loads((run_dir / "result.json").read_text())
     assert interrupted["interrupted"] is True and not interrupted["success"]
@@ -200,19 +207,13 @@ def test_a_cluster_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, t
     and leaves an interrupted result.json, which local workers resume to the local paths."""
     cluster, _ = two_nodes
     run_dir = tmp_path / "run"
-    command = [sys.executable, "-m", "dcte_sb3.cli.run", f"hydra.run.dir={run_dir}", "progress_bar=false", "plot=false"]
-    process = subprocess.Popen(
-        [*command, "workers=ray", f"workers.address={cluster.address}", "workers.max_in_flight=1"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 180
-    while not list((run_dir / "cache").glob("stage1_robot*.json")) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    process.send_signal(signal.SIGTERM)
-    _, stderr = process.communicate(timeout=120)
-    assert process.returncode == 130, stderr
+    process, stderr = stopped_by_sigterm(run_dir, f"workers.address={cluster.address}")
+    assert "dcte-run: interrupted; finished stages recorded in" in stderr, stderr
+    # On a cluster the run cancels its tasks, and a task that finishes as it is cancelled can
+    # abort the driver after it has written its record (ray-project/ray#54798, in Ray 2.61):
+    # the exit status is then the abort's, not 130; the record and the resume are the same.
+    aborted = "Tried to complete task that was not pending" in stderr
+    assert process.returncode == 130 or aborted, stderr
     assert json.loads((run_dir / "result.json").read_text())["interrupted"] is True
     resumed = dcte_run_resume(run_dir)
     assert resumed.returncode == 0, resumed.stderr
@@ -248,9 +249,11 @@ def test_a_node_that_dies_mid_run_stops_it_as_a_resumable_interruption(tmp_path,
         time.sleep(0.2)
     cluster.remove_node(doomed, allow_graceful=False)
     _, stderr = process.communicate(timeout=180)
-    assert process.returncode == 1, stderr
-    last = stderr.strip().splitlines()[-1]
-    assert last.startswith("dcte-run: workers=ray lost a task: ") and f"resume={run_dir}" in last
+    lost = [line for line in stderr.splitlines() if line.startswith("dcte-run: workers=ray lost a task: ")]
+    assert len(lost) == 1 and f"resume={run_dir}" in lost[0], stderr
+    # the run cancels its other tasks on the cluster, which can abort the driver after its
+    # record (ray-project/ray#54798, as in the SIGTERM test above): its exit status is then not 1
+    assert process.returncode == 1 or "Tried to complete task that was not pending" in stderr, stderr
     result = json.loads((run_dir / "result.json").read_text())
     assert result["interrupted"] is True and not result["success"]
     assert result["failure"].startswith("workers=ray lost a task")
