@@ -1,16 +1,18 @@
-"""The cost of ``workers=ray`` against ``workers=local`` (issue 13), paired in one run.
+"""The cost of ``workers=ray`` against ``workers=local`` (issues 13 and 44), paired in one run.
 
     python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16 room32]
 
 Each pair runs the same ``dcte-run`` twice, local first and then Ray (the order alternates
 between pairs), and reads the pipeline's wall time from ``result.json``. The Ray run's wall
-time includes starting a local Ray in the run. Ray's start-up is also measured on its own and
-printed apart, with the overhead it leaves: ``ray.init``, then one task on each of the two
-CPUs that imports the stages and builds a torch optimizer, as each Ray worker's first task of a
-run does (forked local workers inherit those imports from the run). Peak memory
-is the largest sum of the resident memory of the run's whole process tree (the run, its
-workers, Ray's raylet and workers), sampled every 0.2 s. Target: at most 10 % overhead at 16
-robots. Both backends must give the same paths; the script says if not.
+time includes starting a local Ray and its pool of warm actors in the run; the run records that
+start-up itself (``workers_startup_s``: ``ray.init``, then the actors' imports of torch and the
+stages), and the table gives the overhead with and without it. A cold Ray's start-up is also
+measured on its own first: ``ray.init``, then one task on each of the two CPUs that imports the
+stages, as a worker's first task does (forked local workers inherit those imports from the
+run). Peak memory is the largest sum of the resident memory of the run's whole process tree
+(the run, its workers, Ray's raylet and workers), sampled every 0.2 s. Target (issue 44): Ray
+over local at most 1.10 in the median at 16 and 32 robots, start-up apart. Both backends must
+give the same paths; the script says if not.
 """
 
 from __future__ import annotations
@@ -123,8 +125,11 @@ def main() -> None:
         f"Ray start-up, median of 3: {startup:.2f} s (ray.init {init_s:.2f} s, "
         f"then the workers' first imports {imports_s:.2f} s)\n"
     )
-    print("| case | pair | local s | ray s | ray / local | ray minus start-up / local | peak MB local | peak MB ray |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| case | pair | local s | ray s | ray start-up s | ray / local | ray minus start-up / local "
+        "| peak MB local | peak MB ray |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as scratch:
         for case in args.cases:
             ratios, net = [], []
@@ -138,13 +143,15 @@ def main() -> None:
                 if local["paths"] != ray["paths"]:
                     print(f"| {case} | {pair} | the two backends gave different paths |")
                 local_s, ray_s = local["wall_time_s"], ray["wall_time_s"]
+                # the run's own start-up where it records one (since issue 44), else the cold one
+                ray_startup = ray.get("workers_startup_s", startup)
                 ratios.append(ray_s / local_s)
-                net.append((ray_s - startup) / local_s)
+                net.append((ray_s - ray_startup) / local_s)
                 print(
-                    f"| {case} | {pair} | {local_s:.1f} | {ray_s:.1f} | {ratios[-1]:.3f} | {net[-1]:.3f} "
-                    f"| {local_peak:,.0f} | {ray_peak:,.0f} |"
+                    f"| {case} | {pair} | {local_s:.1f} | {ray_s:.1f} | {ray_startup:.1f} | {ratios[-1]:.3f} "
+                    f"| {net[-1]:.3f} | {local_peak:,.0f} | {ray_peak:,.0f} |"
                 )
-            print(f"| {case} | median | | | {statistics.median(ratios):.3f} | {statistics.median(net):.3f} | | |")
+            print(f"| {case} | median | | | | {statistics.median(ratios):.3f} | {statistics.median(net):.3f} | | |")
 
 
 if __name__ == "__main__":

@@ -61,6 +61,35 @@ def test_importing_the_package_does_not_import_ray():
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).returncode == 0
 
 
+@pytest.mark.slow
+def test_the_pool_starts_warm_actors_once_and_sends_them_every_later_job():
+    """Two batches of jobs, as stage 1 and a round of stage 3 send them: the same two actors
+    (one per CPU) run all of them, with torch's optimizer machinery and the stages imported
+    before the first job; only the first batch pays the start-up; a job's own exception comes
+    back as itself."""
+
+    def where(job):
+        return os.getpid(), all(name in sys.modules for name in ("torch._dynamo", "dcte_sb3.stages.replan"))
+
+    def fails(job):
+        raise ValueError(f"bad job {job}")
+
+    workers = RayWorkers(num_cpus=2)
+    first, second = [], []
+    try:
+        workers.run(where, [0, 1, 2], lambda job, result: first.append(result))
+        startup = workers.startup_s
+        workers.run(where, [3, 4, 5, 6], lambda job, result: second.append(result))
+        with pytest.raises(ValueError, match="bad job 7"):
+            workers.run(fails, [7], lambda job, result: None)
+    finally:
+        workers.close()
+    assert all(warm for _, warm in first + second)
+    assert len({pid for pid, _ in first}) == 2 and {pid for pid, _ in second} == {pid for pid, _ in first}
+    assert startup > 0 and workers.startup_s == startup
+    assert sum(workers.tasks_per_node.values()) == 7
+
+
 @pytest.fixture(scope="module")
 def local_reference(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("local") / "run"
@@ -85,6 +114,7 @@ def test_workers_ray_gives_the_paths_of_workers_local_and_its_files_land_in_the_
     assert not (run_dir / MARKER).exists()
     # one local node ran every task: stage 1's three robots and stage 3's groups
     assert len(result["tasks_per_node"]) == 1 and sum(result["tasks_per_node"].values()) >= 4
+    assert 0 < result["workers_startup_s"] < result["wall_time_s"]
 
 
 def stopped_by_sigterm(run_dir, *overrides):
@@ -203,17 +233,15 @@ def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file
 
 @pytest.mark.slow
 def test_a_cluster_run_stopped_by_sigterm_resumes_with_local_workers(tmp_path, two_nodes, local_reference):
-    """``dcte-run`` joins the cluster by the head's host:port; SIGTERM cancels its tasks there
+    """``dcte-run`` joins the cluster by the head's host:port; SIGTERM stops its actors there
     and leaves an interrupted result.json, which local workers resume to the local paths."""
     cluster, _ = two_nodes
     run_dir = tmp_path / "run"
     process, stderr = stopped_by_sigterm(run_dir, f"workers.address={cluster.address}")
     assert "dcte-run: interrupted; finished stages recorded in" in stderr, stderr
-    # On a cluster the run cancels its tasks, and a task that finishes as it is cancelled can
-    # abort the driver after it has written its record (ray-project/ray#54798, in Ray 2.61):
-    # the exit status is then the abort's, not 130; the record and the resume are the same.
-    aborted = "Tried to complete task that was not pending" in stderr
-    assert process.returncode == 130 or aborted, stderr
+    # the run kills its busy actors there (ray.cancel of a task that finishes as it is
+    # cancelled could abort the driver after its record, ray-project/ray#54798, in Ray 2.61)
+    assert process.returncode == 130, stderr
     assert json.loads((run_dir / "result.json").read_text())["interrupted"] is True
     resumed = dcte_run_resume(run_dir)
     assert resumed.returncode == 0, resumed.stderr
@@ -249,11 +277,9 @@ def test_a_node_that_dies_mid_run_stops_it_as_a_resumable_interruption(tmp_path,
         time.sleep(0.2)
     cluster.remove_node(doomed, allow_graceful=False)
     _, stderr = process.communicate(timeout=180)
-    lost = [line for line in stderr.splitlines() if line.startswith("dcte-run: workers=ray lost a task: ")]
+    lost = [line for line in stderr.splitlines() if line.startswith("dcte-run: workers=ray lost a task (")]
     assert len(lost) == 1 and f"resume={run_dir}" in lost[0], stderr
-    # the run cancels its other tasks on the cluster, which can abort the driver after its
-    # record (ray-project/ray#54798, as in the SIGTERM test above): its exit status is then not 1
-    assert process.returncode == 1 or "Tried to complete task that was not pending" in stderr, stderr
+    assert process.returncode == 1, stderr
     result = json.loads((run_dir / "result.json").read_text())
     assert result["interrupted"] is True and not result["success"]
     assert result["failure"].startswith("workers=ray lost a task")

@@ -181,7 +181,7 @@ class _Job:
     memory: PeakMemory
     #: the job's clock: from before its scenario, pipeline and workers are built
     started: float
-    #: the run's workers; Ray's say how many tasks ran on each node (``tasks_per_node``)
+    #: the run's workers; Ray's say how many tasks ran on each node and how long they took to start
     workers: Any = None
 
     def record(self, result: PipelineResult, wall_time_s: float | None = None, **extra) -> dict:
@@ -203,9 +203,12 @@ class _Job:
 
 
 def _placement(workers: Any) -> dict[str, Any]:
-    """``result.json``'s ``tasks_per_node`` for workers that know it (Ray's), else nothing."""
+    """``result.json``'s ``tasks_per_node`` and ``workers_startup_s`` for workers that know them
+    (Ray's: jobs per node, and the seconds spent starting Ray and its actors), else nothing."""
     tasks_per_node = getattr(workers, "tasks_per_node", None)
-    return {} if tasks_per_node is None else {"tasks_per_node": dict(tasks_per_node)}
+    if tasks_per_node is None:
+        return {}
+    return {"tasks_per_node": dict(tasks_per_node), "workers_startup_s": round(workers.startup_s, 3)}
 
 
 def _job_config(cfg: DictConfig, run_dir: Path) -> tuple[DictConfig, Path, dict, list]:

@@ -1,4 +1,5 @@
-"""Stage work as Ray tasks (``workers=ray``): stage 1's robots and stage 3's groups of a round.
+"""Stage work on a pool of warm Ray actors (``workers=ray``): stage 1's robots and stage 3's
+groups of a round.
 
 Ray is imported only when a run with these workers first sends work (``pip install
 'dcte_sb3[ray]'``). ``address`` is ``None`` for a Ray started in this process (``num_cpus`` CPUs,
@@ -7,17 +8,26 @@ this machine belongs to, the head's ``host:port`` (the address ``ray start --hea
 ``ray://host:port`` URL (Ray Client): what ``ray.init(address=...)`` takes. The nodes need the
 same dcte_sb3 installed.
 
+Warm workers: the run's first stage work starts a pool of actors (:class:`WarmWorker`), one per
+``num_cpus_per_task`` CPUs of the cluster (at most ``max_in_flight``, and no more than the work
+needs; a later stage with more jobs adds to it), and every later job of the run goes to them:
+stage 1, the rounds of stage 3 and the replans after events. Each actor imports torch and the
+stages once, when it starts, instead of on each worker process's first task; the pool is
+released when the run ends. A job goes to an idle actor, so a long training never holds up the
+jobs queued behind it. The time from ``ray.init`` to a ready pool is :attr:`RayWorkers.startup_s`
+(``result.json``'s ``workers_startup_s``).
+
 Files: a task writes its models and TensorBoard files to the run directory's path on its node.
 When that node shares the run directory with this one (a local Ray, or a cluster on a shared
 file system) they are in place already; otherwise the task sends back every file it wrote there,
 and this process writes them into the run directory. A marker file that this process writes into
 the run directory, with a token of its own, tells a task which case it is in.
 
-Ctrl-C, SIGTERM and the run's time limit stop the remote tasks: a local Ray that the run started
-is shut down with them when the run ends, and on a cluster they are cancelled
-(``ray.cancel(force=True)``).
-Seeds are per robot and per group, and each task runs one torch thread, so a seed gives the same
-paths here as with ``workers=local``.
+Ctrl-C, SIGTERM and the run's time limit stop the remote work: a local Ray that the run started
+is shut down with it when the run ends, and on a cluster the actors with a job are killed
+(``ray.kill``). An actor lost with its node stops the run as :class:`WorkersLost` (resumable).
+Seeds are per robot and per group, and each actor runs one torch thread, so a seed gives the same
+paths here as with ``workers=local`` (whose forked processes also run job after job).
 """
 
 from __future__ import annotations
@@ -60,6 +70,34 @@ def call_and_collect(
     return result, written, node
 
 
+class WarmWorker:
+    """A Ray actor of the pool: it imports torch and the stages once, at its start, and then runs
+    jobs (:func:`call_and_collect`) one at a time until the run releases it."""
+
+    def __init__(self) -> None:
+        import torch as th
+        import torch._dynamo  # noqa: F401  (a process's first torch optimizer imports it: about a second)
+
+        import dcte_sb3.stages.individual  # noqa: F401
+        import dcte_sb3.stages.replan  # noqa: F401
+
+        th.set_num_threads(1)
+
+    def ready(self) -> str | None:
+        """The actor's Ray node, once it has started."""
+        return _node_id()
+
+    def call(
+        self, function: Callable[[Job], Result], job: Job, output_dir: str | None, token: str | None
+    ) -> tuple[Result, dict[str, bytes], str | None]:
+        return call_and_collect(function, job, output_dir, token)
+
+
+# How long a pool waits for its actors to start (import torch and the stages) before it starts
+# sending them jobs anyway: a job sent to an actor that has not started waits for it.
+READY_TIMEOUT_S = 120.0
+
+
 def _node_id() -> str | None:
     try:
         import ray
@@ -94,13 +132,15 @@ def check_ray_address(address: str | None) -> None:
 
 @dataclass
 class RayWorkers:
-    """Stage work as Ray tasks; see the module docstring.
+    """Stage work on a pool of warm Ray actors; see the module docstring.
 
     :param address: ``None`` or ``"local"`` (a local Ray), ``"auto"``, the head's ``host:port``,
         or a ``ray://host:port`` URL.
-    :param num_cpus_per_task: CPUs Ray reserves for each task (each runs one torch thread).
+    :param num_cpus_per_task: CPUs Ray reserves for each actor of the pool (each runs one torch
+        thread); the pool has one actor per that many CPUs of the cluster.
     :param num_cpus: CPUs of a local Ray (``None``: all); ignored when joining a cluster.
-    :param max_in_flight: tasks submitted at once (``None``: all of them, and Ray queues them).
+    :param max_in_flight: the most jobs running at once, the pool's largest size (``None``: as
+        many as the cluster's CPUs hold).
     :param name: the workers' label in ``result.json``.
     """
 
@@ -109,12 +149,16 @@ class RayWorkers:
     num_cpus: int | None = None
     max_in_flight: int | None = None
     name: str = "ray"
-    #: how many tasks ran on each Ray node (its id), over the run: ``result.json``'s
+    #: how many jobs ran on each Ray node (its id), over the run: ``result.json``'s
     #: ``tasks_per_node``
     tasks_per_node: dict[str, int] = field(default_factory=dict, init=False)
+    #: seconds spent starting Ray (``ray.init``) and the pool's actors, over the run:
+    #: ``result.json``'s ``workers_startup_s``
+    startup_s: float = field(default=0.0, init=False)
     _started_ray: bool = field(default=False, init=False, repr=False)
     _token: str = field(default_factory=lambda: secrets.token_hex(16), init=False, repr=False)
     _markers: set[Path] = field(default_factory=set, init=False, repr=False)
+    _actors: list[Any] = field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self) -> None:
         check_ray_address(self.address)
@@ -140,17 +184,35 @@ class RayWorkers:
         except ImportError:
             raise RuntimeError("workers=ray needs Ray: pip install 'dcte_sb3[ray]'") from None
         if not ray.is_initialized():
+            started = time.perf_counter()
             options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
             if self.starts_local_ray:
                 options["num_cpus"] = self.num_cpus
             # ray.init installs its own SIGTERM handler, which exits at once; the run's handler
-            # must stay, so that SIGTERM cancels the tasks and records an interrupted run.
+            # must stay, so that SIGTERM stops the remote work and records an interrupted run.
             handlers = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
             ray.init(address=self.address, **options)
             for number, handler in handlers.items():
                 signal.signal(number, handler)
             self._started_ray = True
+            self.startup_s += time.perf_counter() - started
         return ray
+
+    def _pool(self, ray, jobs: int) -> list[Any]:
+        """The pool's actors, grown (up to the cluster's CPUs and ``max_in_flight``) to as many
+        as ``jobs`` can use, and waited for until they have started."""
+        size = max(1, int(ray.cluster_resources().get("CPU", 1) // self.num_cpus_per_task))
+        if self.max_in_flight is not None:
+            size = min(size, int(self.max_in_flight))
+        wanted = min(size, jobs) - len(self._actors)
+        if wanted > 0:
+            started = time.perf_counter()
+            actor = ray.remote(num_cpus=self.num_cpus_per_task, max_restarts=0, max_task_retries=0)(WarmWorker)
+            new = [actor.remote() for _ in range(wanted)]
+            ray.wait([worker.ready.remote() for worker in new], num_returns=wanted, timeout=READY_TIMEOUT_S)
+            self._actors += new
+            self.startup_s += time.perf_counter() - started
+        return list(self._actors)
 
     def run(
         self,
@@ -166,40 +228,32 @@ class RayWorkers:
             output_dir.mkdir(parents=True, exist_ok=True)
             (output_dir / MARKER).write_text(self._token)
             self._markers.add(output_dir / MARKER)
-        task = ray.remote(num_cpus=self.num_cpus_per_task, max_retries=0)(call_and_collect)
+        idle = self._pool(ray, len(jobs))
+        shared = ray.put(function)  # sent to the object store once, not with every job
         queue = list(jobs)
-        running: dict[Any, Job] = {}
-        limit = len(queue) if self.max_in_flight is None else int(self.max_in_flight)
+        running: dict[Any, tuple[Job, Any]] = {}
         directory = None if output_dir is None else str(output_dir)
         try:
             while queue or running:
-                while queue and len(running) < limit:
-                    job = queue.pop(0)
-                    running[task.remote(function, job, directory, self._token)] = job
+                while queue and idle:
+                    job, actor = queue.pop(0), idle.pop(0)
+                    running[actor.call.remote(shared, job, directory, self._token)] = (job, actor)
                 done, _ = ray.wait(list(running), num_returns=1)
                 for ref in done:
-                    job = running.pop(ref)
-                    try:
-                        result, files, node = ray.get(ref)
-                    except ray.exceptions.RayTaskError as error:
-                        # the job's own exception (a time limit, a bad input), as local workers raise it
-                        raise error.cause from None
-                    except (ray.exceptions.NodeDiedError, ray.exceptions.WorkerCrashedError) as error:
-                        # the task's process is gone (Ray does not retry it): stop, resumable
-                        why = str(error).split(". ")[0].rstrip(".")
-                        raise WorkersLost(f"workers=ray lost a task: {why}") from error
+                    job, actor = running.pop(ref)
+                    result, files, node = _outcome(ray, ref)
+                    idle.append(actor)
                     if output_dir is not None:
                         _write_files(output_dir, files)
                     self.tasks_per_node[str(node)] = self.tasks_per_node.get(str(node), 0) + 1
                     finished(job, result)
         except BaseException:
-            # A local Ray that this run started stops its tasks when close() shuts it down.
-            # Cancelling them as well races with a task that finishes at that moment, a Ray bug
-            # that aborts the driver before its exit status (ray-project/ray#54798); tasks on a
-            # cluster outlive the driver, so there they are cancelled.
+            # A local Ray that this run started stops its actors when close() shuts it down;
+            # actors on a cluster outlive an interrupted job, so the busy ones are killed.
             if not (self._started_ray and self.starts_local_ray):
-                for ref in running:
-                    ray.cancel(ref, force=True)
+                for _, actor in running.values():
+                    ray.kill(actor, no_restart=True)
+                    self._actors.remove(actor)
             raise
 
     def close(self) -> None:
@@ -209,8 +263,26 @@ class RayWorkers:
         if self._started_ray:
             import ray
 
+            if not self.starts_local_ray:
+                for actor in self._actors:
+                    ray.kill(actor, no_restart=True)
             ray.shutdown()
             self._started_ray = False
+        self._actors.clear()
+
+
+def _outcome(ray, ref) -> tuple[Any, dict[str, bytes], str | None]:
+    """A finished job's result, files and node; its own exception as local workers raise it, or
+    :class:`WorkersLost` when its actor or node is gone (Ray does not retry a job)."""
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayTaskError as error:
+        raise error.cause from None
+    except (ray.exceptions.RayActorError, ray.exceptions.NodeDiedError, ray.exceptions.WorkerCrashedError) as error:
+        # with no restarts, an actor Ray calls unavailable (its node gone, or out of reach) holds
+        # the job until the run ends: stop, resumable, rather than wait
+        why = str(error).split(". ")[0].rstrip(".")
+        raise WorkersLost(f"workers=ray lost a task ({type(error).__name__}): {why}") from error
 
 
 def _write_files(root: Path, files: dict[str, bytes]) -> None:
