@@ -1,9 +1,10 @@
 """The cost of ``workers=ray`` against ``workers=local`` (issues 13 and 44), paired in one run.
 
     python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16 room32]
+        [--backends local ray local_no_ahead] [--csv rows.csv]
 
-Each pair runs the same ``dcte-run`` twice, local first and then Ray (the order alternates
-between pairs), and reads the pipeline's wall time from ``result.json``. The Ray run's wall
+Each trial runs the same ``dcte-run`` once per backend, in an order that rotates between trials,
+and reads the pipeline's wall time from ``result.json``. The Ray run's wall
 time includes starting a local Ray and its pool of warm actors in the run; the run records that
 start-up itself (``workers_startup_s``: ``ray.init``, then the actors' imports of torch and the
 stages), and the table gives the overhead with and without it. A cold Ray's start-up is also
@@ -18,6 +19,7 @@ give the same paths; the script says if not.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import platform
@@ -34,7 +36,12 @@ CASES = {
     "room16": ["scenario=movingai", "scenario.path=movingai/room-32-32-4-even-1.scen", "scenario.num_robots=16"],
     "room32": ["scenario=movingai", "scenario.path=movingai/room-32-32-4-even-1.scen", "scenario.num_robots=32"],
 }
-BACKENDS = {"local": ["workers=local", "n_jobs=2"], "ray": ["workers=ray", "workers.num_cpus=2"]}
+BACKENDS = {
+    "local": ["workers=local", "n_jobs=2"],
+    "ray": ["workers=ray", "workers.num_cpus=2"],
+    # local workers without train-ahead, which Ray does not have: Ray's overhead like for like
+    "local_no_ahead": ["workers=local", "n_jobs=2", "workers.train_ahead=false"],
+}
 
 
 def tree_rss_mb(root: int) -> float:
@@ -113,45 +120,70 @@ def ray_startup_s() -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pairs", type=int, default=3)
+    parser.add_argument("--pairs", type=int, default=3, help="trials per case: each runs every backend once")
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    parser.add_argument("--backends", nargs="+", default=["local", "ray"], choices=list(BACKENDS))
+    parser.add_argument("--csv", type=Path, help="write one row per run here")
     args = parser.parse_args()
+    if args.backends[0] != "local":
+        parser.error("the first backend is the one the others are compared with: local")
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     startups = [ray_startup_s() for _ in range(3)]
     startup = statistics.median(init_s + imports_s for init_s, imports_s in startups)
     init_s = statistics.median(init_s for init_s, _ in startups)
     imports_s = statistics.median(imports_s for _, imports_s in startups)
     print(
-        f"Ray start-up, median of 3: {startup:.2f} s (ray.init {init_s:.2f} s, "
+        f"a cold Ray's start-up, median of 3: {startup:.2f} s (ray.init {init_s:.2f} s, "
         f"then the workers' first imports {imports_s:.2f} s)\n"
     )
-    print(
-        "| case | pair | local s | ray s | ray start-up s | ray / local | ray minus start-up / local "
-        "| peak MB local | peak MB ray |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| case | trial | backend | wall s | start-up s | over local | minus start-up, over local | peak MB |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = []
     with tempfile.TemporaryDirectory() as scratch:
         for case in args.cases:
-            ratios, net = [], []
-            for pair in range(args.pairs):
-                order = ["local", "ray"] if pair % 2 == 0 else ["ray", "local"]
+            ratios: dict[str, list[tuple[float, float]]] = {backend: [] for backend in args.backends[1:]}
+            for trial in range(args.pairs):
+                # the order rotates between trials, so that no backend always runs first
+                order = args.backends[trial % len(args.backends) :] + args.backends[: trial % len(args.backends)]
                 outcome = {}
-                for backend in order:
-                    run_dir = Path(scratch) / f"{case}_{pair}_{backend}"
-                    outcome[backend] = timed_run([*CASES[case], *BACKENDS[backend]], run_dir)
-                (local, local_peak), (ray, ray_peak) = outcome["local"], outcome["ray"]
-                if local["paths"] != ray["paths"]:
-                    print(f"| {case} | {pair} | the two backends gave different paths |")
-                local_s, ray_s = local["wall_time_s"], ray["wall_time_s"]
-                # the run's own start-up where it records one (since issue 44), else the cold one
-                ray_startup = ray.get("workers_startup_s", startup)
-                ratios.append(ray_s / local_s)
-                net.append((ray_s - ray_startup) / local_s)
-                print(
-                    f"| {case} | {pair} | {local_s:.1f} | {ray_s:.1f} | {ray_startup:.1f} | {ratios[-1]:.3f} "
-                    f"| {net[-1]:.3f} | {local_peak:,.0f} | {ray_peak:,.0f} |"
-                )
-            print(f"| {case} | median | | | | {statistics.median(ratios):.3f} | {statistics.median(net):.3f} | | |")
+                for position, backend in enumerate(order):
+                    run_dir = Path(scratch) / f"{case}_{trial}_{backend}"
+                    outcome[backend] = (position, *timed_run([*CASES[case], *BACKENDS[backend]], run_dir))
+                local_s = outcome["local"][1]["wall_time_s"]
+                for backend in args.backends:
+                    position, result, peak = outcome[backend]
+                    wall_s, started_s = result["wall_time_s"], result.get("workers_startup_s", 0.0)
+                    same = result["paths"] == outcome["local"][1]["paths"]
+                    if backend != "local":
+                        ratios[backend].append((wall_s / local_s, (wall_s - started_s) / local_s))
+                    rows.append(
+                        dict(
+                            case=case,
+                            trial=trial,
+                            backend=backend,
+                            position=position,
+                            wall_time_s=wall_s,
+                            workers_startup_s=started_s,
+                            peak_mb=round(peak),
+                            same_paths_as_local=same,
+                            sum_of_costs=result["sum_of_costs"],
+                            success=result["success"],
+                        )
+                    )
+                    print(
+                        f"| {case} | {trial} | {backend} | {wall_s:.1f} | {started_s:.1f} | {wall_s / local_s:.3f} "
+                        f"| {(wall_s - started_s) / local_s:.3f} | {peak:,.0f} |" + ("" if same else " other paths!")
+                    )
+            for backend, pairs in ratios.items():
+                total, net = statistics.median(r for r, _ in pairs), statistics.median(n for _, n in pairs)
+                print(f"| {case} | median | {backend} | | | {total:.3f} | {net:.3f} | |")
+    if args.csv:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        with args.csv.open("w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        print(f"\nrows: {args.csv}")
 
 
 if __name__ == "__main__":
