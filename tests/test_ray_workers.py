@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -217,8 +218,12 @@ def test_a_run_on_a_two_node_cluster_gives_the_local_paths_and_brings_every_file
         workers.close()
         ray.shutdown()  # this process leaves the cluster; the fixture ends it
     assert len(nodes) == 2 and result.success
-    # both nodes ran tasks, and the workers say which ran how many
+    # both nodes ran tasks, and the workers say which ran how many; so do the stage reports,
+    # of each robot of stage 1 and each group of stage 3
     assert set(workers.tasks_per_node) == nodes and sum(workers.tasks_per_node.values()) >= 3
+    recorded = [robot["node"] for robot in result.stages[0].details["robots"].values()]
+    recorded += [stage.details["node"] for stage in result.stages if stage.name == "joint_replanning"]
+    assert Counter(recorded) == Counter(workers.tasks_per_node)
     assert [[list(cell) for cell in path] for path in result.plan.paths] == local_reference["paths"]
     # the worker node's tasks wrote where its processes stand; every one of those files is home
     away = [path for path in (elsewhere / "run").rglob("*") if path.is_file()]

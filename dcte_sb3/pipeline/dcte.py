@@ -43,6 +43,7 @@ from dcte_sb3.runtime.cache import (
     input_digest,
 )
 from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import worker_node
 from dcte_sb3.stages.assists import declared_assists
 from dcte_sb3.stages.individual import IndividualPaths
 from dcte_sb3.stages.replan import Replan
@@ -277,9 +278,13 @@ class _GroupJob:
 
 
 def _replan_group(context: RunContext, job: _GroupJob) -> Replan:
-    return job.replan(
+    replan = job.replan(
         job.problem, job.plan, job.group, job.conflicts, context, round_name=job.round_name, replanned=job.replanned
     )
+    node = worker_node()
+    if node is not None:  # a Ray actor's: the report says where the group replanned
+        replan.report.details["node"] = node
+    return replan
 
 
 def _encode_replan(replan: Replan) -> dict:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -131,6 +132,16 @@ def run_jobs(
         raise
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
+
+
+def worker_node() -> str | None:
+    """The Ray node this process runs on when it is an actor of ``workers=ray``'s pool (a
+    stage report records it); ``None`` elsewhere: this process, forked local workers."""
+    ray = sys.modules.get("ray")  # never imported here: a run without Ray has none
+    if ray is None or not ray.is_initialized():
+        return None
+    context = ray.get_runtime_context()
+    return context.get_node_id() if context.get_actor_id() is not None else None
 
 
 class WorkersLost(RuntimeError):

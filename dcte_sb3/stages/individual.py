@@ -23,6 +23,7 @@ from dcte_sb3.rl.agent import AgentConfigError, check_model, env_options, model_
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.runtime.cache import StageCache, decode_path, encode_path, input_digest
 from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.runtime.workers import worker_node
 from dcte_sb3.search.astar import shortest_path
 from dcte_sb3.stages.assists import AssistLog, env_assists
 from dcte_sb3.world.grid import Cell, distance_map
@@ -106,9 +107,10 @@ class _RobotJob:
     stop_at_shortest_path: bool = True
 
 
-#: a robot's training: the robot, its path (``None``: none learned), env steps, seconds, and
-#: whether it stopped because its greedy path was as short as the robot's distance
-RobotResult = tuple[int, Path | None, int, float, bool]
+#: a robot's training: the robot, its path (``None``: none learned), env steps, seconds,
+#: whether it stopped because its greedy path was as short as the robot's distance, and the Ray
+#: node it trained on (``None``: this machine's workers, or read back from the cache)
+RobotResult = tuple[int, Path | None, int, float, bool, str | None]
 
 
 def _learn_one(job: _RobotJob) -> RobotResult:
@@ -132,7 +134,7 @@ def _learn_one(job: _RobotJob) -> RobotResult:
         lowest_cost=job.shortest if job.stop_at_shortest_path else None,
     )
     path = tuple(result.best.path()) if result.best is not None else None
-    return job.robot, path, result.env_steps, result.wall_time_s, result.stopped_at_lowest_cost
+    return job.robot, path, result.env_steps, result.wall_time_s, result.stopped_at_lowest_cost, worker_node()
 
 
 @dataclass(frozen=True)
@@ -212,7 +214,8 @@ def _cached_results(jobs: Sequence[_RobotJob], cache: StageCache, keys: dict[int
         entry = cache.load(keys[job.robot])
         if entry is not None:
             stopped = bool(entry.get("stopped_at_shortest_path", False))
-            results.append((job.robot, decode_path(entry["path"]), entry["env_steps"], entry["wall_time_s"], stopped))
+            path = decode_path(entry["path"])
+            results.append((job.robot, path, entry["env_steps"], entry["wall_time_s"], stopped, None))
     return results
 
 
@@ -250,7 +253,7 @@ def learn_individual_paths(
     def finished(job: _RobotJob, result: RobotResult) -> None:
         results.append(result)
         if cache is not None:
-            robot, path, steps, seconds, stopped = result
+            robot, path, steps, seconds, stopped, _ = result
             entry = {"path": encode_path(path), "env_steps": steps, "wall_time_s": seconds}
             cache.store(keys[robot], entry | {"stopped_at_shortest_path": stopped})
 
@@ -267,9 +270,11 @@ def learn_individual_paths(
     per_robot = {}
     # no agent: every robot starts on its goal, and nothing learns
     assists = AssistLog(() if context.agent is None else stage1_assists(context.agent, stop_at_shortest_path))
-    for robot, path, steps, seconds, stopped in sorted(results, key=lambda result: result[0]):
+    for robot, path, steps, seconds, stopped, node in sorted(results, key=lambda result: result[0]):
         env_steps += steps
         per_robot[str(robot + 1)] = {"env_steps": steps, "wall_time_s": round(seconds, 3)}
+        if node is not None:
+            per_robot[str(robot + 1)]["node"] = node
         if path is not None:
             paths[robot] = path
         for name in assists.declared:
