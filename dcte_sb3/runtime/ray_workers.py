@@ -11,8 +11,9 @@ same dcte_sb3 installed.
 Warm workers: the run's first stage work starts a pool of actors (:class:`WarmWorker`), one per
 ``num_cpus_per_task`` CPUs of the cluster (at most ``max_in_flight``, and no more than the work
 needs; a later stage with more jobs adds to it), and every later job of the run goes to them:
-stage 1, the rounds of stage 3 and the replans after events. Each actor imports torch and the
-stages once, when it starts, instead of on each worker process's first task; the pool is
+stage 1, the rounds of stage 3 and the replans after events. Each actor imports torch and what
+the run has imported of dcte_sb3 (its stages and pipeline) once, when it starts, instead of on
+each worker process's first task; the pool is
 released when the run ends. A job goes to an idle actor, so a long training never holds up the
 jobs queued behind it. The time from ``ray.init`` to a ready pool is :attr:`RayWorkers.startup_s`
 (``result.json``'s ``workers_startup_s``).
@@ -36,6 +37,7 @@ import os
 import re
 import secrets
 import signal
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -71,16 +73,17 @@ def call_and_collect(
 
 
 class WarmWorker:
-    """A Ray actor of the pool: it imports torch and the stages once, at its start, and then runs
+    """A Ray actor of the pool: it imports torch and ``modules`` once, at its start, and then runs
     jobs (:func:`call_and_collect`) one at a time until the run releases it."""
 
-    def __init__(self) -> None:
+    def __init__(self, modules: Sequence[str] = ()) -> None:
+        import importlib
+
         import torch as th
         import torch._dynamo  # noqa: F401  (a process's first torch optimizer imports it: about a second)
 
-        import dcte_sb3.stages.individual  # noqa: F401
-        import dcte_sb3.stages.replan  # noqa: F401
-
+        for name in modules:
+            importlib.import_module(name)
         th.set_num_threads(1)
 
     def ready(self) -> str | None:
@@ -208,7 +211,8 @@ class RayWorkers:
         if wanted > 0:
             started = time.perf_counter()
             actor = ray.remote(num_cpus=self.num_cpus_per_task, max_restarts=0, max_task_retries=0)(WarmWorker)
-            new = [actor.remote() for _ in range(wanted)]
+            modules = _run_modules()
+            new = [actor.remote(modules) for _ in range(wanted)]
             ray.wait([worker.ready.remote() for worker in new], num_returns=wanted, timeout=READY_TIMEOUT_S)
             self._actors += new
             self.startup_s += time.perf_counter() - started
@@ -269,6 +273,12 @@ class RayWorkers:
             ray.shutdown()
             self._started_ray = False
         self._actors.clear()
+
+
+def _run_modules() -> list[str]:
+    """What this process has imported of dcte_sb3 (the stages and pipeline of the run), but the
+    command line's: what a pool's actor imports at its start, so that no job imports it later."""
+    return sorted(name for name in sys.modules if name.startswith("dcte_sb3.") and not name.startswith("dcte_sb3.cli"))
 
 
 def _outcome(ray, ref) -> tuple[Any, dict[str, bytes], str | None]:
