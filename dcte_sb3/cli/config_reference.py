@@ -136,7 +136,7 @@ def structured_meanings(target: str) -> dict[str, tuple[str, str | None]]:
         defaults = {
             field.name: repr(field.default)
             for field in dataclasses.fields(settings)
-            if field.default is not dataclasses.MISSING
+            if field.default is not dataclasses.MISSING and field.init  # not a config key otherwise
         }
         docs = {name: _one_line(text) for name, text in _field_docstrings(settings).items()}
         for name, default in defaults.items():
