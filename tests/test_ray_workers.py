@@ -66,8 +66,8 @@ def test_importing_the_package_does_not_import_ray():
 def test_the_pool_starts_warm_actors_once_and_sends_them_every_later_job():
     """Two batches of jobs, as stage 1 and a round of stage 3 send them: the same two actors
     (one per CPU) run all of them, with torch's optimizer machinery and what this process has
-    imported of dcte_sb3 (the stages) imported before the first job; only the first batch pays the start-up; a job's own exception comes
-    back as itself."""
+    imported of dcte_sb3 (the stages) imported before the first job; only the first batch pays
+    the start-up; a job's own exception comes back as itself."""
 
     import dcte_sb3.stages.replan  # noqa: F401  (as a run has: what the actors import at their start)
 
