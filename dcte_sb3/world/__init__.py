@@ -1,6 +1,7 @@
 """The world: ``grid`` (geometry, moves, breadth-first distances), ``scenario`` (scenarios,
 robots, obstacle events, the YAML loader), ``movingai`` (the MovingAI formats),
-``random_grid`` (the random suite) and ``errors`` (:class:`ScenarioError`)."""
+``random_grid`` (the random suites), ``generated`` (rooms, mazes and random maps from a seed) and
+``errors`` (:class:`ScenarioError`)."""
 
 from dcte_sb3.world.errors import ScenarioError
 from dcte_sb3.world.grid import ACTION_NAMES, MOVES, STOP, Cell, distance_map
