@@ -8,8 +8,9 @@ The layers, each importing only those before it:
 - ``world`` (grids, scenarios, loaders), ``envs`` (the Gymnasium and PettingZoo envs), ``rl``
   (prioritized replay, PERDQN, the trainer);
 - ``plans`` (plan types and exact operations), ``search`` (every exact search), ``runtime``
-  (run context, workers, train-ahead, cache), ``stages`` (what each stage does), ``pipeline``
-  (the orchestration);
+  (run context, workers, train-ahead, cache), ``stages`` (what each stage does), then side by
+  side ``pretrain`` (offline training of what runs load pretrained) and ``pipeline`` (the
+  orchestration);
 - ``baselines`` (joint DQN, CBS), ``tracker`` (the pybullet LIMO executor), ``reports``
   (``result.json``, figures, ``dcte-report``), ``cli`` (the commands);
 - and beside them ``config`` (where the Hydra configs live), ``deadline`` (a run's time

@@ -1,7 +1,7 @@
 """The layout shows the architecture, and the code keeps to the project's size limits.
 
 - Each layer imports only the layers below it: ``plans``, ``search``, ``runtime``, ``stages``,
-  ``pipeline`` (then the baselines and the command line).
+  then ``pretrain`` and ``pipeline`` side by side (then the baselines and the command line).
 - No module over 400 lines, no function over 80, and none but constructors with more than 8
   parameters, beside the exceptions named here with their reason.
 - Every package's docstring names each of its modules, and the README's layout each package.
@@ -26,11 +26,13 @@ MAX_PARAMETERS = 8
 
 #: what each layer may not import: the layers above it
 NOT_IMPORTED_BY = {
-    "plans": {"search", "runtime", "stages", "pipeline", "baselines", "cli", "reports", "rl", "envs"},
-    "search": {"runtime", "stages", "pipeline", "baselines", "cli", "reports"},
-    "runtime": {"stages", "pipeline", "baselines", "cli", "reports"},
-    "stages": {"pipeline", "baselines", "cli"},
-    "pipeline": {"baselines", "cli"},
+    "plans": {"search", "runtime", "stages", "pretrain", "pipeline", "baselines", "cli", "reports", "rl", "envs"},
+    "search": {"runtime", "stages", "pretrain", "pipeline", "baselines", "cli", "reports"},
+    "runtime": {"stages", "pretrain", "pipeline", "baselines", "cli", "reports"},
+    "stages": {"pretrain", "pipeline", "baselines", "cli"},
+    # offline training over the stages' windows: beside the pipeline, above the stages
+    "pretrain": {"pipeline", "baselines", "cli"},
+    "pipeline": {"pretrain", "baselines", "cli"},
 }
 
 #: functions allowed more than MAX_PARAMETERS parameters, and why (at most three)

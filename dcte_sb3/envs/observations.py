@@ -12,10 +12,16 @@ name           features per robot (stacked over robots, robot 1 first)
                64 x 64 map, 8 bytes instead of 16 KB per observation)
 ``window``     a (2r+1)^2 egocentric window in three channels (obstacles and the map edge, other
                robots, cells reserved at the next step) followed by the ``relative`` pair
+``canvas``     the whole map on a fixed ``size`` x ``size`` canvas (centred; cells off the map
+               blocked), for every map up to that size alike: obstacles, cells reserved now and
+               at the next two steps, then each robot's cell and each robot's goal, one
+               channel each; then the steps elapsed and left over ``horizon``. A joint policy
+               pretrained on many stage-3 windows reads any window this way
 =============  ==============================================================================
 
-With ``time_feature=True`` every encoder but ``cell`` appends one value, the elapsed fraction of
-the episode's step limit: space-time reservations make the right move depend on the clock.
+With ``time_feature=True`` every encoder but ``cell`` and ``canvas`` (which has its own clock)
+appends one value, the elapsed fraction of the episode's step limit: space-time reservations make
+the right move depend on the clock.
 """
 
 from __future__ import annotations
@@ -233,11 +239,77 @@ class LocalWindowEncoder(ObservationEncoder):
         return features
 
 
+class CanvasEncoder(ObservationEncoder):
+    """The whole map and every robot on one fixed canvas (see the module's table).
+
+    :param size: the canvas's side: maps up to ``size`` x ``size`` cells.
+    :param horizon: the steps the two clock values are counted in (clipped to 1).
+    """
+
+    #: channels beside the robots' own: obstacles, and cells reserved at t, t + 1 and t + 2
+    SHARED_CHANNELS = 4
+
+    def __init__(self, layout: GridLayout, time_feature: bool = False, size: int = 11, horizon: int = 32) -> None:
+        if time_feature:
+            raise ValueError("the canvas observation has its own clock; leave time_feature off")
+        rows, cols = layout.blocked.shape
+        if rows > size or cols > size:
+            raise ValueError(f"the canvas observation holds maps up to {size} x {size} cells, got {rows} x {cols}")
+        self.layout, self.time_feature, self.size, self.horizon = layout, False, int(size), int(horizon)
+        self._offset = np.array([(size - rows) // 2, (size - cols) // 2])
+        self._blocked = np.ones((size, size), dtype=np.float32)
+        self._window = np.s_[self._offset[0] : self._offset[0] + rows, self._offset[1] : self._offset[1] + cols]
+        self._blocked[self._window] = layout.blocked
+        self._goals = np.zeros((layout.n_robots, size, size), dtype=np.float32)
+        for robot, goal in enumerate(layout.goals + self._offset):
+            self._goals[robot, goal[0], goal[1]] = 1.0
+        self._reserved = None
+        if layout.reservations is not None:
+            held = layout.reservations.holder != -1
+            self._reserved = np.zeros((len(held), size, size), dtype=np.float32)
+            self._reserved[:, self._window[0], self._window[1]] = held
+        channels = self.SHARED_CHANNELS + 2 * layout.n_robots
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(channels * size * size + 2,), dtype=np.float32)
+
+    def features_per_robot(self) -> int:
+        return 2 * self.size * self.size
+
+    def bounds(self) -> tuple[float, float]:
+        return 0.0, 1.0
+
+    def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return self.encode(positions, t)
+
+    def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
+        return self.encode_batch(positions[None], np.array([t]))[0]
+
+    def encode_batch(self, positions: np.ndarray, t: np.ndarray) -> np.ndarray:
+        episodes, robots = positions.shape[:2]
+        canvas = np.zeros((episodes, self.SHARED_CHANNELS + 2 * robots, self.size, self.size), dtype=np.float32)
+        canvas[:, 0] = self._blocked
+        if self._reserved is not None:
+            for ahead in range(3):
+                canvas[:, 1 + ahead] = self._reserved[np.minimum(t + ahead, len(self._reserved) - 1)]
+        placed = positions + self._offset
+        episode = np.repeat(np.arange(episodes), robots)
+        robot = np.tile(np.arange(robots), episodes)
+        canvas[episode, self.SHARED_CHANNELS + robot, placed[..., 0].ravel(), placed[..., 1].ravel()] = 1.0
+        canvas[:, self.SHARED_CHANNELS + robots :] = self._goals
+        elapsed = (np.asarray(t) - self.layout.start_time).astype(np.float32)
+        left = self.layout.max_episode_steps - elapsed
+        clocks = np.clip(np.stack([elapsed, left], axis=1) / self.horizon, 0.0, 1.0)
+        return np.concatenate([canvas.reshape(episodes, -1), clocks], axis=1)
+
+    def encode_per_robot(self, positions: np.ndarray, t: int) -> np.ndarray:
+        raise ValueError("the canvas observation is one for all robots; it has no per-robot form")
+
+
 ENCODERS: dict[str, type[ObservationEncoder]] = {
     "relative": RelativeGoalEncoder,
     "onehot": OneHotPositionEncoder,
     "cell": CellIndexEncoder,
     "window": LocalWindowEncoder,
+    "canvas": CanvasEncoder,
 }
 
 

@@ -5,6 +5,7 @@
 * :func:`fewest_steps_to_success` is the same breadth-first search over whole layers of joint
   states in numpy, fast enough for stage 3 to ask, before it trains on a window, whether the
   window holds any joint plan at all (tested against :func:`shortest_solution`);
+* :func:`fewest_steps_plan` is that search's plan itself (an offline teacher's);
 * :func:`lowest_sum_of_costs` is the lowest sum of costs any such plan can have, by which stage 3
   knows when a learned plan cannot improve any more;
 * :func:`is_valid_joint_plan` and :func:`colliding_steps` check a given plan by the same rules.
@@ -107,6 +108,54 @@ def fewest_steps_to_success(
             return None
         states = following
     return None
+
+
+def fewest_steps_plan(
+    env: GridWorldEnv,
+    start: Sequence[tuple[int, int]] | None = None,
+    elapsed: int = 0,
+    max_states: int = DEFAULT_MAX_STATES,
+) -> list[int] | None:
+    """The joint actions of a plan of :func:`fewest_steps_to_success`'s length, from ``env``'s
+    reset state or from the robots on the ``start`` cells ``elapsed`` steps in (the same
+    layered search, each layer's states kept with the state and action they came from);
+    ``None`` when none exists within ``max_episode_steps``. Where several plans are as short,
+    the first in the order of the states' cells and the joint actions. An offline teacher's
+    plans (:mod:`dcte_sb3.pretrain`): orders of magnitude faster than
+    :func:`shortest_solution`, which steps the env itself, on windows of two robots.
+
+    :raises SearchLimitReached: when a step's set would hold more than ``max_states`` states.
+    """
+    rules = _JointRules.of(env)
+    states = rules.starts[None, :] if start is None else rules.flat(start)[None, :]
+    if rules.done(states, env.start_time + elapsed).all():
+        return []
+    came_from: list[tuple[np.ndarray, np.ndarray]] = []  # per layer: each state's parent and action
+    for step in range(elapsed, env.max_episode_steps):
+        t = env.start_time + step
+        ok, new = rules.transitions(states, t)
+        parent, action = np.nonzero(ok)
+        reached = new[parent, action]
+        following, first = np.unique(reached, axis=0, return_index=True) if len(reached) else (reached, parent)
+        came_from.append((parent[first], action[first]))
+        done = np.flatnonzero(rules.done(following, t + 1))
+        if len(done):
+            return _actions_to(int(done[0]), came_from)
+        if len(following) > max_states:
+            raise SearchLimitReached(f"more than {max_states} joint states {step + 1} steps in")
+        if len(following) == 0 or (step > elapsed and t >= rules.static_from and len(following) == len(states)):
+            return None
+        states = following
+    return None
+
+
+def _actions_to(state: int, came_from: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[int]:
+    """The actions from the first layer to ``state`` of the last, by the layers' parents."""
+    actions = []
+    for parents, moves in reversed(came_from):
+        actions.append(int(moves[state]))
+        state = int(parents[state])
+    return actions[::-1]
 
 
 def lowest_sum_of_costs(
@@ -231,6 +280,7 @@ class _JointRules:
     layers: np.ndarray | None  # the reservations' holders, one flat row per step
     distances: np.ndarray  # (robots, cells): each robot's distance to its goal
     chunk: int  # states expanded at once
+    width: int  # columns of the padded grid
 
     @classmethod
     def of(cls, env: GridWorldEnv) -> _JointRules:
@@ -252,7 +302,13 @@ class _JointRules:
             layers=layers,
             distances=distances,
             chunk=max(1, _CHUNK_TRANSITIONS // len(moves)),
+            width=width,
         )
+
+    def flat(self, cells: Sequence[tuple[int, int]]) -> np.ndarray:
+        """The robots' ``(row, col)`` cells as flat indices into the padded grid."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        return (cells[:, 0] + 1) * self.width + cells[:, 1] + 1
 
     @property
     def static_from(self) -> int:
