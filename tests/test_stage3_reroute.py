@@ -150,3 +150,16 @@ def test_a_way_round_may_meet_one_more_robot_per_steps_it_saves(monkeypatch, spa
         assert found.record["result"].endswith("(0 more allowed)")
     else:
         assert found.replan is not None
+
+
+@pytest.mark.slow
+def test_a_way_round_is_learned_by_stage_1_s_own_training():
+    """``learn_one_path`` itself (the tests above replace it): robot 2's way through the other
+    door, learned alone on the doors map, as short as its distance."""
+    from dcte_sb3.stages.individual import learn_one_path
+
+    context = RunContext(agent=agent(), seed=0)
+    start, goal = THE_OTHER_WAY[0], THE_OTHER_WAY[-1]
+    path, steps, seconds = learn_one_path(DOORS, start, goal, len(THE_OTHER_WAY) - 1, context, seed=0, name="way")
+    assert path is not None and path[0] == start and path[-1] == goal
+    assert len(path) == len(THE_OTHER_WAY) and steps > 0 and seconds > 0

@@ -181,7 +181,7 @@ def learn_one_path(
     """One robot's greedy path learned alone on ``grid``, as stage 1 learns it, in this process:
     the path (``None`` if none was learned), the env steps and the seconds it trained."""
     job = _robot_job(RobotTask(grid, start, goal, shortest), 0, context, seed, name, progress_bar=False)
-    _, path, steps, seconds, _ = _learn_one(job)
+    _, path, steps, seconds, _, _ = _learn_one(job)
     return path, steps, seconds
 
 
