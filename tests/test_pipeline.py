@@ -54,7 +54,7 @@ class RecordingWorkers:
     def run(self, function, jobs, finished, output_dir=None):
         for job in jobs:
             self.order.append(job.robot)
-            finished(job, (job.robot, None, 0, 0.0, False))
+            finished(job, (job.robot, None, 0, 0.0, False, None))
 
     def close(self):
         pass
