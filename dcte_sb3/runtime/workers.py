@@ -4,7 +4,7 @@ A worker group (``workers=`` in the config) says where that work runs; stage cod
 ``context.workers.run(function, jobs, finished, output_dir)`` and does not know which:
 
 * :class:`LocalWorkers` (``workers=local``, the default): forked processes on this machine;
-* :class:`~dcte_sb3.runtime.ray_workers.RayWorkers` (``workers=ray``): Ray tasks, on a local
+* :class:`~dcte_sb3.runtime.ray_workers.RayWorkers` (``workers=ray``): warm Ray actors, on a local
   Ray or a cluster.
 
 Local workers are forked (cheap: torch is already imported) and run one torch thread each. Results
