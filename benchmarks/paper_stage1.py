@@ -15,14 +15,15 @@ robot and seed.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
+import pathlib
 import platform
 import statistics
 import time
 
 import torch as th
 from hydra import compose, initialize_config_dir
+from rows import write_rows
 from stable_baselines3.common.callbacks import BaseCallback
 
 from dcte_sb3.config import CONF_DIR
@@ -111,10 +112,7 @@ def main() -> None:
     seeds_all = sum(all(row["learned"] for row in rows if row["seed"] == seed) for seed in range(args.seeds))
     print(f"\nseeds whose stage 1 learned every robot's path: {seeds_all}/{args.seeds}")
     if args.out:
-        with open(args.out, "w", newline="") as file:
-            writer = csv.DictWriter(file, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(pathlib.Path(args.out), rows)
 
 
 if __name__ == "__main__":

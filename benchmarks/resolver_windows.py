@@ -20,7 +20,6 @@ The issue's other windows (``benchmarks/windows/``) are not in this table yet.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import platform
 import statistics
@@ -29,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
+from rows import write_rows
 
 from dcte_sb3.pretrain.resolver import (
     PretrainSettings,
@@ -127,11 +127,7 @@ def main() -> None:
             rows += (found := evaluate(model, sample, kind, round_))
             print(f"  {kind} windows: {summary(found)}", flush=True)
     if args.csv:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(args.csv, rows)
         print(f"rows: {args.csv}")
 
 

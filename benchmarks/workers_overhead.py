@@ -19,7 +19,6 @@ give the same paths; the script says if not.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import platform
@@ -30,6 +29,8 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+
+from rows import write_rows
 
 CASES = {
     "paper3": [],
@@ -178,11 +179,7 @@ def main() -> None:
                 total, net = statistics.median(r for r, _ in pairs), statistics.median(n for _, n in pairs)
                 print(f"| {case} | median | {backend} | | | {total:.3f} | {net:.3f} | |")
     if args.csv:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(args.csv, rows)
         print(f"\nrows: {args.csv}")
 
 
