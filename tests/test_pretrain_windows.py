@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations
-from dcte_sb3.pretrain.windows import WindowFamilies, random_shortest_path, windows
+from dcte_sb3.pretrain.windows import WindowFamilies, windows
+from dcte_sb3.search.astar import shortest_path
 from dcte_sb3.search.joint_states import fewest_steps_plan, fewest_steps_to_success, shortest_solution
 from dcte_sb3.world.generated import maze_map, random_map, room_map
 from dcte_sb3.world.grid import distance_map
@@ -39,11 +40,11 @@ def test_generated_maps_refuse_sizes_they_cannot_draw():
         random_map(10, 1.0, np.random.default_rng(0))
 
 
-def test_a_random_shortest_path_is_as_short_as_the_distance():
+def test_a_shortest_path_with_ties_broken_at_random_is_as_short_as_the_distance():
     grid = random_map(16, 0.2, np.random.default_rng(1))
     cells = np.argwhere(largest_free_area(grid))
     start, goal = tuple(cells[0]), tuple(cells[-1])
-    path = random_shortest_path(grid, start, goal, np.random.default_rng(0))
+    path = shortest_path(grid, start, goal, np.random.default_rng(0))
     assert len(path) - 1 == distance_map(grid, goal)[start]
     assert all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 and not grid[b] for a, b in zip(path, path[1:]))
 

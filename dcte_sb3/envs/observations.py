@@ -239,6 +239,9 @@ class LocalWindowEncoder(ObservationEncoder):
         return features
 
 
+_NO_ROBOT_FORM = "the canvas observation is one for all robots; it has no per-robot form"
+
+
 class CanvasEncoder(ObservationEncoder):
     """The whole map and every robot on one fixed canvas (see the module's table).
 
@@ -278,7 +281,10 @@ class CanvasEncoder(ObservationEncoder):
         return 0.0, 1.0
 
     def robot_features(self, positions: np.ndarray, t: int) -> np.ndarray:
-        return self.encode(positions, t)
+        raise ValueError(_NO_ROBOT_FORM)
+
+    def robot_observation_space(self) -> spaces.Space:
+        raise ValueError(_NO_ROBOT_FORM)
 
     def encode(self, positions: np.ndarray, t: int) -> np.ndarray:
         return self.encode_batch(positions[None], np.array([t]))[0]
@@ -301,7 +307,7 @@ class CanvasEncoder(ObservationEncoder):
         return np.concatenate([canvas.reshape(episodes, -1), clocks], axis=1)
 
     def encode_per_robot(self, positions: np.ndarray, t: int) -> np.ndarray:
-        raise ValueError("the canvas observation is one for all robots; it has no per-robot form")
+        raise ValueError(_NO_ROBOT_FORM)
 
 
 ENCODERS: dict[str, type[ObservationEncoder]] = {

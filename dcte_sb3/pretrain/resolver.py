@@ -5,14 +5,14 @@ Each gradient step on a batch of the teacher's transitions adds two losses on th
 the 1-step TD loss against the target network with the paper's rewards (so that the Q-values
 are ones DQN can fine-tune from), and the large-margin loss ``max_a [Q(s, a) + margin * (a !=
 a_E)] - Q(s, a_E)``, which makes the teacher's action the greedy one by ``margin``. With
-``dagger_rounds``, each round then rolls the resolver out greedily on its training windows and
+DAgger rounds (:func:`dagger_demonstrations`), each round rolls the resolver out greedily on its training windows and
 adds, for every state it reached off the teacher's way, the search's action from there (the
 teacher asked where the learner goes: DAgger, Ross et al., 2011).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +34,6 @@ class PretrainSettings:
     :param margin: the large-margin loss's margin (DQfD: 0.8).
     :param td_weight: the TD loss's weight beside the margin loss (DQfD: 1).
     :param target_update_interval: gradient steps between target-network copies.
-    :param dagger_rounds: rounds of greedy rollouts whose off-teacher states the teacher labels.
     """
 
     gradient_steps: int = 4000
@@ -42,7 +41,6 @@ class PretrainSettings:
     margin: float = 0.8
     td_weight: float = 1.0
     target_update_interval: int = 500
-    dagger_rounds: int = 0
 
 
 @dataclass
@@ -61,7 +59,7 @@ class Demonstrations:
 
     def add_rollout(self, env: JointActionGridEnv, actions: Sequence[int]) -> None:
         """The transitions of ``actions`` from the env's current state."""
-        obs = env.encoder.encode(env.positions, env._t)
+        obs = env.encoder.encode(env.positions, env.t)
         for action in actions:
             next_obs, reward, terminated, truncated, _ = env.step(int(action))
             self.observations.append(obs)
@@ -109,7 +107,6 @@ def pretrain_steps(
     demonstrations: Demonstrations,
     settings: PretrainSettings,
     rng: np.random.Generator,
-    log: Callable[[str, float], None] | None = None,
 ) -> None:
     """``settings.gradient_steps`` DQfD steps on the Q-network of ``model``."""
     observations, actions, rewards, next_observations, dones = demonstrations.tensors()
@@ -132,9 +129,6 @@ def pretrain_steps(
         policy.optimizer.step()
         if (step + 1) % settings.target_update_interval == 0:
             model.q_net_target.load_state_dict(model.q_net.state_dict())
-        if log is not None and step % 100 == 0:
-            log("pretrain/margin_loss", float(margin_loss))
-            log("pretrain/td_loss", float(td_loss))
     policy.set_training_mode(False)
 
 

@@ -2,12 +2,12 @@
 
 A window comes from a generated map (:mod:`dcte_sb3.world.generated`: rooms, mazes, random
 obstacles; never the benchmarks' maps), ``robots`` robots on distinct starts and goals of its
-largest free area, each on a shortest path of its own (ties broken at random, as stage 1's
-learned paths break them), and one conflict between two of them: its collision area
+largest free area, each on a shortest path of its own (:func:`~dcte_sb3.search.astar.shortest_path`, ties
+broken at random, as stage 1's learned paths break them), and one conflict between two of them: its collision area
 (:func:`~dcte_sb3.stages.replan.area.collision_area`, stage 3's margin and conflict steps) and
 the window's joint env (:func:`~dcte_sb3.stages.replan.area.window_env`), the other robots'
 paths as reservations. The exact search gives the window's teacher plan, offline: the fewest
-joint steps to success (:func:`~dcte_sb3.search.joint_states.shortest_solution`). Windows larger
+joint steps to success (:func:`~dcte_sb3.search.joint_states.fewest_steps_plan`). Windows larger
 than the resolver's canvas, and windows with no joint plan, are drawn again.
 """
 
@@ -23,10 +23,10 @@ from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.plans.plan import CollisionArea, Plan
 from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.search.astar import shortest_path
 from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan
 from dcte_sb3.stages.replan.area import collision_area, window_env
 from dcte_sb3.world.generated import maze_map, random_map, room_map
-from dcte_sb3.world.grid import MOVES, UNREACHABLE, distance_map
 from dcte_sb3.world.random_grid import largest_free_area
 
 #: the joint env's options in stage 3 (conf/agent/tuned.yaml's joint_env), with the canvas input
@@ -86,23 +86,6 @@ def generated_map(rng: np.random.Generator, families: WindowFamilies) -> tuple[s
     return family, random_map(size, float(rng.uniform(*families.densities)), rng)
 
 
-def random_shortest_path(grid: np.ndarray, start, goal, rng: np.random.Generator) -> tuple:
-    """A shortest path from ``start`` to ``goal``, each step's ties broken at random."""
-    distances = distance_map(grid, tuple(goal))
-    path = [tuple(start)]
-    while path[-1] != tuple(goal):
-        row, col = path[-1]
-        here = distances[row, col]
-        steps = [(row + dr, col + dc) for dr, dc in MOVES[:4]]
-        closer = [
-            cell
-            for cell in steps
-            if 0 <= cell[0] < grid.shape[0] and 0 <= cell[1] < grid.shape[1] and distances[cell] == here - 1
-        ]
-        path.append(closer[int(rng.integers(len(closer)))])
-    return tuple(path)
-
-
 def _problem_and_plan(rng: np.random.Generator, families: WindowFamilies) -> tuple[str, PlanningProblem, Plan] | None:
     family, grid = generated_map(rng, families)
     cells = np.argwhere(largest_free_area(grid))
@@ -111,9 +94,8 @@ def _problem_and_plan(rng: np.random.Generator, families: WindowFamilies) -> tup
         return None
     starts = [tuple(map(int, cell)) for cell in cells[rng.permutation(len(cells))[:robots]]]
     goals = [tuple(map(int, cell)) for cell in cells[rng.permutation(len(cells))[:robots]]]
-    if any(distance_map(grid, goal)[start] == UNREACHABLE for start, goal in zip(starts, goals)):
-        return None
-    paths = tuple(random_shortest_path(grid, start, goal, rng) for start, goal in zip(starts, goals))
+    # one connected free area: every goal is reachable from every start
+    paths = tuple(shortest_path(grid, start, goal, rng) for start, goal in zip(starts, goals))
     return family, PlanningProblem(grid, tuple(starts), tuple(goals)), Plan(paths)
 
 

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dcte_sb3.runtime.workers import Job, Result, WorkersLost
+from dcte_sb3.runtime.workers import Job, Result, WorkersLost, worker_node
 
 MARKER = ".ray_run_dir"
 
@@ -60,7 +60,7 @@ def call_and_collect(
     th.set_num_threads(1)
     started = time.time()
     result = function(job)
-    node = _node_id()
+    node = worker_node()
     if output_dir is None or _shares_run_dir(Path(output_dir), token):
         return result, {}, node
     root = Path(output_dir)
@@ -88,7 +88,7 @@ class WarmWorker:
 
     def ready(self) -> str | None:
         """The actor's Ray node, once it has started."""
-        return _node_id()
+        return worker_node()
 
     def call(
         self, function: Callable[[Job], Result], job: Job, output_dir: str | None, token: str | None
@@ -99,15 +99,6 @@ class WarmWorker:
 # How long a pool waits for its actors to start (import torch and the stages) before it starts
 # sending them jobs anyway: a job sent to an actor that has not started waits for it.
 READY_TIMEOUT_S = 120.0
-
-
-def _node_id() -> str | None:
-    try:
-        import ray
-
-        return ray.get_runtime_context().get_node_id() if ray.is_initialized() else None
-    except ImportError:
-        return None
 
 
 def _shares_run_dir(output_dir: Path, token: str | None) -> bool:

@@ -25,20 +25,22 @@ def backtrack(came_from: dict[tuple[Cell, int], tuple[Cell, int] | None], state:
     return tuple(reversed(cells))
 
 
-def shortest_path(blocked: np.ndarray, start: Cell, goal: Cell) -> Path | None:
-    """A shortest 4-connected path, moves tried in action order (up, down, left, right)."""
+def shortest_path(blocked: np.ndarray, start: Cell, goal: Cell, rng: np.random.Generator | None = None) -> Path | None:
+    """A shortest 4-connected path, moves tried in action order (up, down, left, right); with
+    ``rng``, each step's ties broken at random instead (as learned paths break them)."""
     distances = distance_map(blocked, goal)
     if distances[start] == UNREACHABLE:
         return None
     path = [start]
     while path[-1] != goal:
         row, col = path[-1]
+        closer = []
         for d_row, d_col in MOVES[:4]:
             cell = (row + int(d_row), col + int(d_col))
             inside = 0 <= cell[0] < blocked.shape[0] and 0 <= cell[1] < blocked.shape[1]
             if inside and distances[cell] == distances[row, col] - 1:
-                path.append(cell)
-                break
+                closer.append(cell)
+        path.append(closer[0] if rng is None else closer[int(rng.integers(len(closer)))])
     return tuple(path)
 
 
