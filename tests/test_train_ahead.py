@@ -1,6 +1,8 @@
 """Stage 3's next attempt trained ahead on a spare worker: the same replan as attempts in turn."""
 
+import multiprocessing
 import os
+import signal
 import sys
 import time
 
@@ -80,6 +82,29 @@ def test_a_cancelled_fork_is_ended():
     assert fork.cancel() < 10
     with pytest.raises(ProcessLookupError):
         os.kill(fork.pid, 0)
+
+
+def test_a_fork_ended_while_it_asks_for_a_spare_worker_leaves_the_count_free():
+    # A fork polls the shared spare count as it trains; SIGTERM ends it with os._exit. Ended
+    # inside the count's lock, it left the lock taken and its trainer waiting for good (a run
+    # hung in CI). Each fork here does nothing but poll, so SIGTERM lands inside the lock often.
+    spare = multiprocessing.get_context("fork").Value("i", 1)
+    with workers._spare_workers(spare):
+        for _ in range(40):
+            assert take_spare_worker()
+            try:
+                fork = fork_ahead()
+            except PresumedFailed:
+                while True:
+                    take_spare_worker()
+            time.sleep(0.01)  # the fork is polling by then
+            os.kill(fork.pid, signal.SIGTERM)
+            os.waitpid(fork.pid, 0)
+            os.close(fork.reader)
+            assert spare.get_lock().acquire(timeout=5), "the fork's end left the spare count locked"
+            spare.get_lock().release()
+            workers.give_back_worker()
+    assert spare.value == 1
 
 
 def test_the_workers_a_batch_leaves_idle_are_spare():

@@ -46,7 +46,7 @@ def take_spare_worker() -> bool:
     spare = _spare
     if spare is None:
         return False
-    with spare.get_lock():
+    with _locked(spare):
         if spare.value <= 0:
             return False
         spare.value -= 1
@@ -60,8 +60,25 @@ def give_back_worker() -> None:
 
 
 def _add_spare(spare: Synchronized, count: int) -> None:
-    with spare.get_lock():
+    with _locked(spare):
         spare.value += count
+
+
+@contextmanager
+def _locked(spare: Synchronized) -> Iterator[None]:
+    """The spare count's lock, with SIGTERM held back while it is held. The lock is a semaphore
+    that the run's processes share, and a fork trained ahead ends at SIGTERM with ``os._exit``:
+    ended inside, it would leave the lock taken for good, and its trainer waiting for it."""
+    if not hasattr(signal, "pthread_sigmask"):
+        with spare.get_lock():
+            yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    try:
+        with spare.get_lock():
+            yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 def spare_workers_tracked() -> bool:
