@@ -12,7 +12,7 @@ teacher asked where the learner goes: DAgger, Ross et al., 2011).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,8 +107,10 @@ def pretrain_steps(
     demonstrations: Demonstrations,
     settings: PretrainSettings,
     rng: np.random.Generator,
+    on_step: Callable[[dict[str, float]], None] | None = None,
 ) -> None:
-    """``settings.gradient_steps`` DQfD steps on the Q-network of ``model``."""
+    """``settings.gradient_steps`` DQfD steps on the Q-network of ``model``; ``on_step`` gets
+    each step's losses (``train/loss``, ``train/margin_loss``, ``train/td_loss``)."""
     observations, actions, rewards, next_observations, dones = demonstrations.tensors()
     policy, gamma = model.policy, float(model.gamma)
     policy.set_training_mode(True)
@@ -129,6 +131,9 @@ def pretrain_steps(
         policy.optimizer.step()
         if (step + 1) % settings.target_update_interval == 0:
             model.q_net_target.load_state_dict(model.q_net.state_dict())
+        if on_step is not None:
+            losses = {"train/loss": loss, "train/margin_loss": margin_loss, "train/td_loss": td_loss}
+            on_step({key: value.item() for key, value in losses.items()})
     policy.set_training_mode(False)
 
 

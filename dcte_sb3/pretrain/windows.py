@@ -23,19 +23,12 @@ from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.plans.plan import CollisionArea, Plan
 from dcte_sb3.plans.problem import PlanningProblem
+from dcte_sb3.rl.resolver import RESOLVER_ENV
 from dcte_sb3.search.astar import shortest_path
 from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan
 from dcte_sb3.stages.replan.area import collision_area, window_env
 from dcte_sb3.world.generated import maze_map, random_map, room_map
 from dcte_sb3.world.random_grid import largest_free_area
-
-#: the joint env's options in stage 3 (conf/agent/tuned.yaml's joint_env), with the canvas input
-RESOLVER_ENV = {
-    "observation": "canvas",
-    "reward_shaping": True,
-    "terminate_on_collision": False,
-    "park_at_goal": False,
-}
 
 
 @dataclass(frozen=True)

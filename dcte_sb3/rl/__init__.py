@@ -3,7 +3,8 @@
 ``sum_tree``, ``buffers`` and ``nstep_buffers`` (proportional prioritized replay), ``prioritized`` (what PER adds
 to an SB3 algorithm), ``per_dqn`` and ``per_qrdqn`` (the algorithms), ``embedding`` and
 ``factored`` (Q-networks for cell indices and for joint actions), ``canvas`` (a convolutional
-extractor for the ``canvas`` observation), ``callbacks`` (greedy-path
+extractor for the ``canvas`` observation), ``resolver`` (the pretrained joint resolver's model and
+artefact file), ``callbacks`` (greedy-path
 evaluation, early stopping, the deadline), ``agent`` (a model from an ``agent`` config) and
 ``training`` (:func:`train_on_grid`, the trainer every learned stage uses).
 """

@@ -5,7 +5,7 @@ learned shapes how the learner trains and when its training stops. Each such pie
 information is an *assist* named here. A stage declares the assists its configuration turns on
 (:func:`declared_assists`), and its report lists them with how often each was used and the
 seconds it took (``details["assists"]`` of each stage in ``result.json``; the run's total under
-``result.json``'s ``assists``). There are three kinds:
+``result.json``'s ``assists``). There are four kinds:
 
 - **single-robot distances** (:data:`SINGLE_ROBOT_DISTANCE`): one robot's breadth-first
   cost-to-go on the map, alone. A learned-MAPF method may take it as input (PRIMAL, SCRIMP and
@@ -14,6 +14,9 @@ seconds it took (``details["assists"]`` of each stage in ``result.json``; the ru
   the whole problem's) joint states, whose answers steer the learner. The learned solvers of the
   field use an expert planner offline only; a run that uses one is labelled ``+search``
   (:func:`search_tag`).
+- **an offline teacher** (:data:`OFFLINE_TEACHER`): a model pretrained on an exhaustive search's
+  plans of other maps' windows, as the learned solvers of the field train on an expert's; no
+  search at solve time, so no ``+search``.
 - **plan checks** (:data:`PLAN_CHECK`): a validity check that edits the learner's own plan.
 """
 
@@ -43,10 +46,15 @@ JOINT_SEARCH: dict[str, str] = {
     "reroute_gated_by_search": "the search decides where robots are trained a way round a resting robot",
     "idle_partners_by_search": "the search decides where idle conflict partners are held to their paths",
 }
+OFFLINE_TEACHER: dict[str, str] = {
+    "resolver_pretrained_on_search_plans": (
+        "a joint resolver pretrained offline on an exhaustive search's plans of generated windows plans first"
+    ),
+}
 PLAN_CHECK: dict[str, str] = {
     "waits_dropped_by_plan_check": "waits and loops dropped from the learned plan where a validity check allows",
 }
-ASSISTS: dict[str, str] = SINGLE_ROBOT_DISTANCE | JOINT_SEARCH | PLAN_CHECK
+ASSISTS: dict[str, str] = SINGLE_ROBOT_DISTANCE | JOINT_SEARCH | OFFLINE_TEACHER | PLAN_CHECK
 
 
 def search_tag(assists: Iterable[str]) -> str:

@@ -12,6 +12,7 @@ defaults:
   - parts/idle_partners: "off"
   - parts/rests: "on"
   - parts/search_steering: "on"
+  - parts/resolver: "off"
   - _self_
 
 _target_: dcte_sb3.stages.replan.replan_jointly

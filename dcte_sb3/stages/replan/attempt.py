@@ -23,6 +23,7 @@ from dcte_sb3.stages.replan.parts.alone import AloneArea, alone_first, robot_alo
 from dcte_sb3.stages.replan.parts.blocker import unconfirm
 from dcte_sb3.stages.replan.parts.idle_partners import hold_idle_partners
 from dcte_sb3.stages.replan.parts.reroute import reroute_group
+from dcte_sb3.stages.replan.parts.resolver import resolve_first
 from dcte_sb3.stages.replan.parts.rests import rest_rewards
 from dcte_sb3.stages.replan.plan_check import judged
 from dcte_sb3.stages.replan.search import exploration_from_search, patience_from_search, search_area
@@ -83,11 +84,12 @@ def _alone_first(group: GroupReplanning, attempt: Attempt) -> None:
 def before_training(group: GroupReplanning) -> tuple[BeforeTraining, ...]:
     """The hooks an attempt passes before it trains, in order: the area's joint env and search
     (with the blocking robot), the ways round resting robots, and one robot alone first; once
-    the group has split, its robot alone instead. Each part decides for itself, from the
+    the group has split, its robot alone instead. The pretrained resolver (``resolver``) comes
+    after the area's env, before anything else. Each part decides for itself, from the
     settings and the group's state, whether it has anything to do."""
     if group.splitting:
         return (_robot_alone,)
-    return (_search_jointly, reroute_group, _alone_first)
+    return (_search_jointly, resolve_first, reroute_group, _alone_first)
 
 
 def prepare(group: GroupReplanning, attempt: Attempt) -> Replan | object | None:
@@ -242,6 +244,7 @@ def finish(
         discard_later_attempts(context, group.round_name, group.cluster, attempt.index)
     record["result"] = f"solved in {result.best.steps} local steps"
     record["cost"] = result.best.cost
+    group.details["solved_by"] = "trained"
     record["first_success_step"] = result.first_success_step
     area = training.area
     segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))

@@ -163,7 +163,7 @@ class GroupReplanning:
         settings = JointReplanSettings(**knobs)
         assists = AssistLog(stage3_assists(context.agent, **settings.as_keywords()))
         details: dict[str, Any] = {
-            "planner": "joint_per_dqn" + search_tag(assists.declared),
+            "planner": "joint_per_dqn" + ("+resolver" if settings.resolver else "") + search_tag(assists.declared),
             "robots": [robot + 1 for robot in cluster],
             "attempts": [],
         }
@@ -312,6 +312,8 @@ def stage3_assists(agent: Any, **knobs: Any) -> tuple[str, ...]:
             ("idle_partners_by_search", knob["confirm_idle_partners"]),
         )
         names += [name for name, on in switched if on]
+    if knob["resolver"] is not None:
+        names.append("resolver_pretrained_on_search_plans")
     if knob["drop_needless_waits"]:
         names.append("waits_dropped_by_plan_check")
     return tuple(names)

@@ -138,6 +138,15 @@ class JointReplanSettings:
     others' paths confirmed takes more than this many joint steps, or there is none, and leaving
     that one robot out of them gives one of at most this many: the robot is left out from the
     first attempt on (``None``: only where nothing trains)."""
+    resolver: str | None = None
+    """The pretrained joint resolver (:mod:`dcte_sb3.pretrain`) tried on a pair's area before it
+    trains: its greedy rollout, kept where it is a valid joint plan (the attempt record's
+    ``resolver``; the group's ``solved_by``). ``shipped``: the package's artefact; a path: one
+    of ``dcte-pretrain``'s; ``None``: off. It learned from an exhaustive search's plans offline;
+    nothing searches at solve time (``resolver_pretrained_on_search_plans``)."""
+    fine_tune_steps: int = 0
+    """Where the resolver's rollout fails: env steps of DQN from its weights on the area, up to
+    its first valid plan, before the attempt trains from scratch (0: none)."""
     env: Mapping[str, Any] | None = None
     """Joint-env options over the agent's ``env`` and ``joint_env`` sections."""
     model: Mapping[str, Any] | None = None
@@ -189,6 +198,10 @@ class JointReplanSettings:
             ("blocker_above_steps", self.blocker_above_steps, 0),
             ("patience_above_lowest", self.patience_above_lowest, 0),
         )
+        if self.fine_tune_steps < 0 or (self.fine_tune_steps and self.resolver is None):
+            raise ValueError(
+                f"fine_tune_steps must be at least 0, and 0 without a resolver, got {self.fine_tune_steps}"
+            )
         for name, value, least in at_least:
             if value is not None and value < least:
                 raise ValueError(f"{name} must be at least {least} or null, got {value}")

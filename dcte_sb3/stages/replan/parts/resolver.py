@@ -1,0 +1,142 @@
+"""The pretrained joint resolver first (``resolver``; the ``resolver_pretrained_on_search_plans``
+assist): its greedy rollout in a pair's area, and where that fails, a short fine-tuning of its
+weights on the area (``fine_tune_steps``), before the attempt trains from scratch.
+
+The resolver (:mod:`dcte_sb3.pretrain`) learned offline from the exact search's plans of
+windows on generated maps; at solve time nothing searches. Its rollout runs in the area's env on
+its canvas (the same window, obstacles and reservations, the resolver's own env options), and
+its plan is kept only where it is a valid joint plan of the group's own env (the attempt's
+probe), judged as a training's plan is. The attempt record's ``resolver`` says what it came to
+and in how many milliseconds; the group's ``solved_by`` says whether inference, fine-tuning or
+training ended it.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from dcte_sb3.envs import JointActionGridEnv
+from dcte_sb3.rl.agent import model_factory
+from dcte_sb3.rl.callbacks import GreedyRollout, greedy_rollout
+from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver
+from dcte_sb3.rl.training import train_on_grid
+from dcte_sb3.search.joint_states import is_valid_joint_plan
+from dcte_sb3.stages.replan.area import Replan
+from dcte_sb3.stages.replan.plan_check import judged
+
+if TYPE_CHECKING:  # the loop's state, which imports this part
+    from dcte_sb3.stages.replan.attempt import Attempt
+    from dcte_sb3.stages.replan.loop import GroupReplanning
+
+#: ``resolver=shipped``: the artefact the package ships
+SHIPPED = "shipped"
+
+
+@functools.lru_cache(maxsize=4)
+def resolver_at(where: str) -> PretrainedResolver:
+    """The resolver at ``where`` (a path, or ``shipped``), loaded once per process."""
+    return load_resolver(None if where == SHIPPED else Path(where))
+
+
+def resolve_first(group: GroupReplanning, attempt: Attempt) -> Replan | None:
+    """The hook before an attempt trains: a pair's plan by the resolver's inference, else by
+    its fine-tuning, else ``None`` (the attempt trains as before)."""
+    where = group.settings.resolver
+    if where is None or len(attempt.area.robots) != ROBOTS or attempt.probe is None:
+        return None
+    resolver = resolver_at(where)
+    record: dict[str, Any] = {}
+    attempt.record["resolver"] = record
+    try:
+        env = _canvas_env(group, attempt, resolver)
+    except ValueError as error:  # a window over the canvas, or cells the canvas cannot hold
+        record["result"] = f"not for this window: {error}"
+        return None
+    started = time.perf_counter()
+    group.assists.use("resolver_pretrained_on_search_plans")
+    plan = _kept(attempt, greedy_rollout(resolver.model, env), group.settings.drop_needless_waits)
+    record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
+    if plan is not None:
+        record["result"] = f"solved by inference in {plan.steps} local steps"
+        return _replan(group, attempt, plan, "inference")
+    record["result"] = "inference found no valid joint plan"
+    if not group.settings.fine_tune_steps:
+        return None
+    return _fine_tuned(group, attempt, resolver, env, record)
+
+
+def _canvas_env(group: GroupReplanning, attempt: Attempt, resolver: PretrainedResolver) -> JointActionGridEnv:
+    settings = group.settings
+    options = RESOLVER_ENV | {"observation_kwargs": {"size": resolver.canvas}}
+    return attempt.area_env(options, settings.confirmed_paths_as, settings.safety_margin, attempt.unconfirmed)
+
+
+def _kept(attempt: Attempt, rollout: GreedyRollout, drop_waits: bool) -> GreedyRollout | None:
+    """The rollout as stage 3 judges it, if it is a valid joint plan of the group's env."""
+    if not rollout.solved or not is_valid_joint_plan(attempt.probe, [list(step) for step in rollout.positions]):
+        return None
+    return judged(attempt.probe, attempt.rested, drop_waits, rollout)
+
+
+def _fine_tuned(
+    group: GroupReplanning, attempt: Attempt, resolver: PretrainedResolver, env: JointActionGridEnv, record: dict
+) -> Replan | None:
+    """DQN from the resolver's weights on the canvas env, up to ``fine_tune_steps`` env steps
+    and its first valid plan, at the agent's final exploration rate (it starts from a policy
+    that nearly works) and the resolver's learning rate."""
+    settings, context, agent = group.settings, group.context, group.agent
+    make_env = functools.partial(_canvas_env, group, attempt, resolver)
+    card = resolver.card["config"]
+    make_model = functools.partial(
+        model_factory(agent),
+        policy="MlpPolicy",
+        policy_kwargs=resolver.model.policy_kwargs,
+        exploration_initial_eps=float(agent.model.get("exploration_final_eps", 0.05)),
+        learning_rate=float(card["learning_rate"]),
+        gamma=float(card["gamma"]),
+    )
+    name = f"{group.round_name}_robots{'-'.join(str(r + 1) for r in attempt.area.robots)}_attempt{attempt.index + 1}"
+    result = train_on_grid(
+        make_env,
+        functools.partial(_warm, make_model, resolver),
+        total_timesteps=int(settings.fine_tune_steps),
+        n_envs=int(agent.n_envs),
+        seed=group.context.seed,
+        check_freq=int(agent.early_stopping.check_freq),
+        patience=0,  # the first valid plan ends it
+        tensorboard_log=context.tensorboard_dir,
+        tb_log_name=f"{name}_fine_tune",
+        deadline=context.deadline,
+        lowest_cost=attempt.lowest_cost if settings.stop_at_known_cost else None,
+        refine=lambda rollout: _kept(attempt, rollout, settings.drop_needless_waits) or replace_unsolved(rollout),
+    )
+    group.env_steps += result.env_steps
+    record |= {"fine_tune_steps": result.env_steps, "fine_tune_s": round(result.wall_time_s, 3)}
+    if result.best is None or not result.best.solved:
+        record["result"] = "neither inference nor fine-tuning found a valid joint plan"
+        return None
+    record["result"] = f"solved by fine-tuning in {result.best.steps} local steps"
+    return _replan(group, attempt, result.best, "fine_tuned")
+
+
+def replace_unsolved(rollout: GreedyRollout) -> GreedyRollout:
+    """A solved rollout of the canvas env that the group's env refuses, marked unsolved."""
+    return GreedyRollout(rollout.positions, success=False, collided=rollout.collided, rested=rollout.rested)
+
+
+def _warm(make_model: Any, resolver: PretrainedResolver, **kwargs: Any) -> Any:
+    model = make_model(**kwargs)
+    model.q_net.load_state_dict(resolver.model.q_net.state_dict())
+    model.q_net_target.load_state_dict(resolver.model.q_net.state_dict())
+    return model
+
+
+def _replan(group: GroupReplanning, attempt: Attempt, plan: GreedyRollout, how: str) -> Replan:
+    area = attempt.area
+    attempt.record["cost"] = plan.cost
+    group.details["solved_by"] = how
+    segments = tuple(tuple(area.to_global(cell) for cell in plan.path(k)) for k in range(len(area.robots)))
+    return Replan(area, segments, group.report(True))
