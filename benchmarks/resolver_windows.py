@@ -1,69 +1,81 @@
-"""The pretrained joint resolver's greedy inference on stage-3 windows it never trained on (issue 42).
+"""The pretrained joint resolver's greedy inference on windows it never trained on (issue 42).
 
-    python benchmarks/resolver_windows.py [--train-windows 8000] [--gradient-steps 4000]
-        [--dagger-rounds 2] [--eval-windows 300] [--channels 16 32 32] [--csv rows.csv]
+    python benchmarks/resolver_windows.py [--resolver PATH] [--windows 1000] [--window-seed 1001]
+        [--stored] [--csv rows.csv]
 
-Windows come from generated maps (:mod:`dcte_sb3.pretrain.windows`: rooms, mazes, random
-obstacles, 8 to 32 robots on shortest paths of their own, one pair's conflict): the training
-windows from seed 0, the evaluation windows from seed 1, so no evaluation window is a training
-one (the maps are drawn anew). The resolver is a PERDQN on the ``canvas`` observation with a
-:class:`~dcte_sb3.rl.canvas.CanvasCNN` extractor, pretrained on the exact search's plans (DQfD's
-margin and TD losses, :mod:`dcte_sb3.pretrain.resolver`), then ``--dagger-rounds`` rounds that
-add the search's plans from the states its greedy rollouts reach. After each round the table
-gives, on the training windows and the fresh ones: the share solved by one greedy rollout, the
-median ratio of a solved rollout's cost to the window's lowest sum of costs (the search's,
-offline), the share of solved rollouts within 1.05 of it, and milliseconds per window (the
-rollout and the env). Targets (issue 42): 90 % solved, within 1.05, at most 20 ms per window.
-The issue's other windows (``benchmarks/windows/``) are not in this table yet.
+Two sets, neither trained nor tuned on:
+
+* ``fresh``: ``--windows`` pair windows of generated maps (:mod:`dcte_sb3.pretrain.windows`:
+  rooms, mazes, random obstacles), drawn from window seed ``--window-seed``. ``dcte-pretrain``
+  trains on window seed ``2 * seed`` and measures its rounds on ``2 * seed + 1`` (0 and 1 for the
+  shipped resolver): keep this seed apart from both.
+* ``stored`` (with ``--stored``): the windows of real runs in ``benchmarks/windows/`` (MovingAI
+  maze-32-32-2 and room-32-32-4 at 32 robots), as stage 3's first attempt makes them; a window
+  over the resolver's canvas, or of a group of three, is counted as unsolved (``fits`` false).
+
+One greedy rollout per window in the window's env on the resolver's canvas, nothing searched:
+solved if every robot reaches its goal without a collision; its sum of costs over the window's
+lowest (:func:`~dcte_sb3.search.joint_states.lowest_sum_of_costs`, measured offline after the
+rollout); milliseconds per window (the rollout and the env's steps). Targets (issue 42): 90 %
+solved, at most 1.05 times the lowest cost, at most 20 ms per window.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import statistics
 import time
 from pathlib import Path
 
-import numpy as np
 import torch as th
 from rows import write_rows
+from stage3_windows import STORED_WINDOWS, WINDOW, stored_windows
 
-from dcte_sb3.pretrain.resolver import (
-    PretrainSettings,
-    dagger_demonstrations,
-    greedy_rollout,
-    pretrain_steps,
-    teacher_demonstrations,
-)
-from dcte_sb3.pretrain.windows import Window, windows
-from dcte_sb3.rl.canvas import CanvasCNN
-from dcte_sb3.rl.per_dqn import PERDQN
+from dcte_sb3.plans.conflicts import detect_conflicts
+from dcte_sb3.pretrain.resolver import greedy_rollout
+from dcte_sb3.pretrain.windows import windows
+from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, load_resolver
 from dcte_sb3.search.joint_states import lowest_sum_of_costs
+from dcte_sb3.stages.replan import collision_area, conflict_partners, window_env
 
 
-def evaluate(model: PERDQN, sample: list[Window], kind: str, round_: int) -> list[dict]:
+def measured(model, env, **row) -> dict:
+    started = time.perf_counter()
+    rollout = greedy_rollout(model, env)
+    ms = 1000 * (time.perf_counter() - started)
+    lowest = lowest_sum_of_costs(env)
+    return row | dict(solved=rollout.solved, cost=rollout.cost, lowest_cost=lowest, ms=round(ms, 2))
+
+
+def fresh_rows(model, canvas: int, count: int, seed: int) -> list[dict]:
     rows = []
-    for index, window in enumerate(sample):
-        env = window.env()
-        started = time.perf_counter()
-        rollout = greedy_rollout(model, env)
-        seconds = time.perf_counter() - started
-        lowest = lowest_sum_of_costs(window.env())
-        rows.append(
-            dict(
-                round=round_,
-                windows=kind,
-                index=index,
-                family=window.family,
-                solved=rollout.solved,
-                cost=rollout.cost,
-                lowest_cost=lowest,
-                teacher_steps=len(window.teacher),
-                ms=round(1000 * seconds, 2),
-            )
-        )
+    for index, window in enumerate(itertools.islice(windows(seed=seed, canvas=canvas), count)):
+        env = window.env(observation_kwargs={"size": canvas})
+        rows.append(measured(model, env, windows="fresh", case=str(index), family=window.family, fits=True))
+    return rows
+
+
+def stored_rows(model, canvas: int) -> list[dict]:
+    rows = []
+    options = RESOLVER_ENV | {"observation_kwargs": {"size": canvas}}
+    for path in itertools.chain.from_iterable(STORED_WINDOWS.values()):
+        for name, problem, plan, group, margin in stored_windows(path):
+            conflicts = detect_conflicts(plan)
+            area = collision_area(problem, plan, group, conflicts, **(WINDOW | {"margin": margin}))
+            case = dict(windows="stored", case=f"{path.stem}: {name}", family=path.stem.split("_")[0])
+            unfit = dict(fits=False, solved=False, cost=None, lowest_cost=None, ms=None)
+            if len(group) != ROBOTS:  # the resolver plans for pairs; stage 3 trains the rest
+                rows.append(case | unfit)
+                continue
+            try:
+                env = window_env(problem, plan, area, options, unconfirmed=conflict_partners(group, conflicts))
+            except ValueError:  # over the canvas
+                rows.append(case | unfit)
+                continue
+            rows.append(measured(model, env, **case, fits=True))
     return rows
 
 
@@ -72,62 +84,39 @@ def summary(rows: list[dict]) -> str:
     ratios = [row["cost"] / max(1, row["lowest_cost"]) for row in solved]
     within = sum(ratio <= 1.05 for ratio in ratios) / len(ratios) if ratios else 0.0
     median = statistics.median(ratios) if ratios else float("nan")
-    ms = statistics.median(row["ms"] for row in rows)
-    return f"{len(solved) / len(rows):.1%} solved | cost / lowest {median:.3f} | {within:.0%} within 1.05 | {ms:.1f} ms"
+    ms = statistics.median(row["ms"] for row in rows if row["ms"] is not None)
+    return (
+        f"{len(solved)} of {len(rows)} solved ({len(solved) / len(rows):.1%}) | cost / lowest, median {median:.3f}"
+        f" | {within:.0%} of the solved within 1.05 | {ms:.1f} ms per window (median)"
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train-windows", type=int, default=8000)
-    parser.add_argument("--gradient-steps", type=int, default=4000)
-    parser.add_argument("--dagger-rounds", type=int, default=2)
-    parser.add_argument("--eval-windows", type=int, default=300)
-    parser.add_argument("--channels", type=int, nargs="+", default=[16, 32, 32])
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--resolver", type=Path, help="an artefact of dcte-pretrain (default: the shipped one)")
+    parser.add_argument("--windows", type=int, default=1000)
+    parser.add_argument("--window-seed", type=int, default=1001)
+    parser.add_argument("--stored", action="store_true", help="also the windows of benchmarks/windows/")
+    parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--csv", type=Path)
     args = parser.parse_args()
     th.set_num_threads(args.threads)
-    th.manual_seed(0)
+    resolver = load_resolver(args.resolver)
     print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, "
-        f"Python {platform.python_version()}, torch {th.__version__}"
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"torch {th.__version__}, {args.threads} thread(s); resolver {resolver.card['digest']} "
+        f"({resolver.card.get('command', '?')})"
     )
-    started = time.perf_counter()
-    source = windows(seed=0)
-    train = [next(source) for _ in range(args.train_windows)]
-    fresh_source = windows(seed=1)
-    fresh = [next(fresh_source) for _ in range(args.eval_windows)]
-    print(f"{len(train)} training windows in {time.perf_counter() - started:.0f} s")
-    extractor = {"size": 11, "channels": tuple(args.channels)}
-    model = PERDQN(
-        "MlpPolicy",
-        train[0].env(),
-        learning_rate=1e-3,
-        gamma=0.9,
-        buffer_size=1000,
-        seed=0,
-        policy_kwargs={
-            "net_arch": [256],
-            "features_extractor_class": CanvasCNN,
-            "features_extractor_kwargs": extractor,
-        },
-    )
-    rng = np.random.default_rng(0)
-    demonstrations = teacher_demonstrations(train)
-    settings = PretrainSettings(gradient_steps=args.gradient_steps)
-    rows = []
-    for round_ in range(args.dagger_rounds + 1):
-        if round_:
-            more = dagger_demonstrations(model, train)
-            demonstrations.extend(more)
-        began = time.perf_counter()
-        pretrain_steps(model, demonstrations, settings, rng)
-        print(f"round {round_}: {len(demonstrations)} transitions, {time.perf_counter() - began:.0f} s of training")
-        for kind, sample in (("training", train[: args.eval_windows]), ("fresh", fresh)):
-            rows += (found := evaluate(model, sample, kind, round_))
-            print(f"  {kind} windows: {summary(found)}", flush=True)
+    rows = fresh_rows(resolver.model, resolver.canvas, args.windows, args.window_seed)
+    print(f"fresh windows (window seed {args.window_seed}): {summary(rows)}")
+    for family in ("random", "room", "maze"):
+        print(f"  {family}: {summary([row for row in rows if row['family'] == family])}")
+    if args.stored:
+        stored = stored_rows(resolver.model, resolver.canvas)
+        print(f"stored windows (benchmarks/windows/): {summary(stored)}")
+        rows += stored
     if args.csv:
-        write_rows(args.csv, rows)
+        write_rows(args.csv, [row | {"resolver": resolver.card["digest"]} for row in rows])
         print(f"rows: {args.csv}")
 
 

@@ -27,6 +27,7 @@ settings:              # the DQfD steps of each round
   target_update_interval: 500
 threads: 2             # torch threads (the same count, the same weights)
 progress_bar: true
+log_interval: 100      # gradient steps between the losses in TensorBoard and progress.csv
 output: null           # where the artefact goes besides the run directory (e.g. the package's)
 
 hydra:

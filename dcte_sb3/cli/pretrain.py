@@ -6,7 +6,7 @@
 
 Writes ``resolver.zip`` (:mod:`dcte_sb3.rl.resolver`: the weights, the config and its
 digest, what each round measured), TensorBoard event files and ``progress.csv`` (SB3's logger:
-``train/loss``, ``train/margin_loss``, ``train/td_loss`` every 100 gradient steps; after each
+``train/loss``, ``train/margin_loss``, ``train/td_loss`` every ``log_interval`` gradient steps; after each
 round ``train/solved`` and ``eval/solved``, the shares of training and fresh windows one greedy
 rollout solves) into the run directory under ``runs/pretrain/``. The same config, thread count
 and machine give the same weights. Exit status 0, 2 for a bad config (one line on stderr).
@@ -36,7 +36,7 @@ from dcte_sb3.pretrain.training import ResolverTraining, total_progress, train_r
 from dcte_sb3.rl.resolver import save_resolver
 
 #: the config's keys that say how to run, not what to train (not in the digest)
-RUN_KEYS = ("threads", "progress_bar", "output")
+RUN_KEYS = ("threads", "progress_bar", "output", "log_interval")
 
 
 class BadConfig(ValueError):
@@ -84,9 +84,9 @@ def training_of(cfg: DictConfig) -> ResolverTraining:
 def pretrain(cfg: DictConfig, run_dir: Path) -> Path:
     """Train, log and save; the artefact's path in the run directory."""
     training = training_of(cfg)
-    threads = int(cfg.threads)
-    if threads < 1:
-        raise BadConfig(f"threads must be at least 1, got {threads}")
+    threads, log_interval = int(cfg.threads), int(cfg.log_interval)
+    if threads < 1 or log_interval < 1:
+        raise BadConfig(f"threads and log_interval must be at least 1, got {threads} and {log_interval}")
     output = None if cfg.output is None else Path(cfg.output)
     if output is not None and not output.parent.is_dir():
         raise BadConfig(f"output: no directory {output.parent}")
@@ -101,7 +101,7 @@ def pretrain(cfg: DictConfig, run_dir: Path) -> Path:
 
     print(f"dcte-pretrain: {training.windows} windows, {training.dagger_rounds} DAgger rounds -> {run_dir}")
     with tqdm(total=total_progress(training), disable=not cfg.progress_bar, unit="step") as bar:
-        model, measured = train_resolver(training, record, bar.update)
+        model, measured = train_resolver(training, record, bar.update, log_interval)
     logger.close()
     card = {
         "config": training.as_config(),

@@ -118,9 +118,12 @@ def solved_share(model: PERDQN, sample: Sequence[Window], size: int) -> dict[str
     return {"solved": solved / len(sample), "ms_per_window": 1000 * statistics.median(seconds)}
 
 
-def train_resolver(training: ResolverTraining, record: Record, progress: Callable[[int], None]) -> tuple[PERDQN, dict]:
-    """The resolver and its card's measurements; ``record`` gets the logger's values by
-    gradient step, ``progress`` each gradient step and window drawn."""
+def train_resolver(
+    training: ResolverTraining, record: Record, progress: Callable[[int], None], log_interval: int = 100
+) -> tuple[PERDQN, dict]:
+    """The resolver and its card's measurements; ``record`` gets the losses every
+    ``log_interval`` gradient steps and each round's shares solved, ``progress`` each gradient
+    step and window drawn."""
     th.manual_seed(training.seed)
     rng = np.random.default_rng([training.seed, 2])
     started = time.perf_counter()
@@ -134,7 +137,7 @@ def train_resolver(training: ResolverTraining, record: Record, progress: Callabl
     def on_step(losses: dict[str, float]) -> None:
         progress(1)
         step = next(steps)
-        if step % 100 == 0:
+        if step % log_interval == 0:
             record(losses, step)
 
     rounds = []

@@ -1,0 +1,96 @@
+"""Stage 3's resolver part (dcte_sb3/stages/replan/parts/resolver.py): the pretrained resolver's
+plan first, then its fine-tuning, then training, in that order, and the report says which."""
+
+import numpy as np
+import pytest
+from stage3_cases import agent, corridor
+
+from dcte_sb3.plans.conflicts import detect_conflicts
+from dcte_sb3.plans.splice import splice_paths
+from dcte_sb3.pretrain.resolver import Demonstrations, PretrainSettings, pretrain_steps
+from dcte_sb3.rl.resolver import RESOLVER_ENV, new_resolver, save_resolver
+from dcte_sb3.runtime.context import RunContext
+from dcte_sb3.search.joint_states import fewest_steps_plan
+from dcte_sb3.stages.replan import collision_area, conflict_partners, replan_jointly, window_env
+from dcte_sb3.stages.replan.settings import JointReplanSettings
+
+NETWORK = {"size": 11, "channels": [4, 8], "net_arch": [32]}
+CARD = {"config": {"network": NETWORK, "learning_rate": 1e-3, "gamma": 0.9}}
+
+
+def _corridor_window_env():
+    problem, plan = corridor()
+    conflicts = detect_conflicts(plan)
+    area = collision_area(problem, plan, (0, 1), conflicts, margin=2, max_conflict_steps=4)
+    return window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=conflict_partners((0, 1), conflicts))
+
+
+def _resolver(tmp_path, taught: bool):
+    """An artefact of a small resolver: taught the corridor window's plan (it solves it), or
+    untrained."""
+    model = new_resolver(NETWORK, 1e-3, 0.9, seed=0)
+    if taught:
+        env = _corridor_window_env()
+        teacher = fewest_steps_plan(env)
+        demonstrations = Demonstrations.empty()
+        env.reset(seed=0)
+        demonstrations.add_rollout(env, teacher)
+        settings = PretrainSettings(gradient_steps=300, batch_size=16, target_update_interval=100)
+        pretrain_steps(model, demonstrations, settings, np.random.default_rng(0))
+    return save_resolver(model, CARD, tmp_path / ("taught.zip" if taught else "untrained.zip"))
+
+
+def _replan(resolver, **knobs):
+    problem, plan = corridor()
+    conflicts = detect_conflicts(plan)
+    context = RunContext(agent=agent(), seed=0)
+    replan = replan_jointly(problem, plan, (0, 1), conflicts, context, resolver=str(resolver), **knobs)
+    return problem, plan, replan
+
+
+def test_a_window_the_resolver_solves_ends_by_inference_without_training(tmp_path):
+    problem, plan, replan = _replan(_resolver(tmp_path, taught=True))
+    details = replan.report.details
+    assert details["solved_by"] == "inference" and details["planner"] == "joint_per_dqn+resolver+search"
+    first = details["attempts"][0]
+    assert first["resolver"]["result"].startswith("solved by inference") and "env_steps" not in first
+    assert replan.report.env_steps == 0
+    assert details["assists"]["resolver_pretrained_on_search_plans"]["uses"] == 1
+    assert _spliced_is_valid(problem, plan, replan)
+
+
+def test_a_window_the_resolver_fails_goes_to_fine_tuning_then_to_training(tmp_path):
+    # an untrained resolver's rollout fails; 16 steps of fine-tuning learn nothing; training does
+    problem, plan, replan = _replan(_resolver(tmp_path, taught=False), fine_tune_steps=16, search_areas=False,
+                                    **_SEARCH_PARTS_OFF)  # fmt: skip
+    details = replan.report.details
+    first = details["attempts"][0]
+    assert first["resolver"]["result"] == "neither inference nor fine-tuning found a valid joint plan"
+    assert first["resolver"]["fine_tune_steps"] >= 16 and first["resolver"]["inference_ms"] >= 0
+    assert details["solved_by"] == "trained" and first["result"].startswith("solved in")
+    assert replan.report.env_steps == first["resolver"]["fine_tune_steps"] + first["env_steps"]
+    assert details["planner"] == "joint_per_dqn+resolver"  # nothing searched
+    assert _spliced_is_valid(problem, plan, replan)
+
+
+def _spliced_is_valid(problem, plan, replan):
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    ends = all(
+        path[0] == start and path[-1] == goal for path, start, goal in zip(spliced.paths, problem.starts, problem.goals)
+    )
+    return ends and not detect_conflicts(spliced)
+
+
+_SEARCH_PARTS_OFF = {
+    "alone_attempts": 0,
+    "reroute_around_rest": False,
+    "unconfirm_blocker": False,
+    "initial_exploration_per_step": None,
+    "patience_above_lowest": None,
+}
+
+
+def test_fine_tuning_needs_a_resolver():
+    with pytest.raises(ValueError, match="fine_tune_steps must be at least 0, and 0 without a resolver"):
+        JointReplanSettings(fine_tune_steps=100)
