@@ -329,7 +329,15 @@ def page(conf: Path = CONF_DIR) -> str:
         for package, option in entries:
             lines += [f"### `{group}={option.name}`", "", *_description(option.description)]
             lines += _option_body(option, package)
+    lines += _pretrain_section(conf)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _pretrain_section(conf: Path) -> list[str]:
+    """``dcte-pretrain``'s own config, a page of its own in ``conf/``."""
+    description, knobs = read_yaml_knobs((conf / "pretrain.yaml").read_text())
+    lines = ["", "## `dcte-pretrain` (`conf/pretrain.yaml`)", "", *_description(description)]
+    return lines + list(_table([knob for knob in knobs if not knob.key.startswith("hydra")], ""))
 
 
 def _option_body(option: Option, package: str) -> list[str]:

@@ -2,7 +2,7 @@
 
     dcte-pretrain                                   # the shipped resolver's config
     dcte-pretrain windows=500 dagger_rounds=0 settings.gradient_steps=200
-    dcte-pretrain output=dcte_sb3/pretrain/resolver.zip   # rebuild the shipped artefact
+    dcte-pretrain output=dcte_sb3/pretrained/resolver.zip   # rebuild the shipped artefact
 
 Writes ``resolver.zip`` (:mod:`dcte_sb3.rl.resolver`: the weights, the config and its
 digest, what each round measured), TensorBoard event files and ``progress.csv`` (SB3's logger:
