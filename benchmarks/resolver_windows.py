@@ -13,8 +13,10 @@ Two sets, neither trained nor tuned on:
   maze-32-32-2 and room-32-32-4 at 32 robots), as stage 3's first attempt makes them; a window
   over the resolver's canvas, or of a group of three, is counted as unsolved (``fits`` false).
 
-One greedy rollout per window in the window's env on the resolver's canvas, nothing searched:
-solved if every robot reaches its goal without a collision; its sum of costs over the window's
+Two rollouts per window in the window's env on the resolver's canvas, nothing searched: its
+plain greedy actions (``greedy``), and its greedy actions among those that collide with nothing
+in the next step (``masked``, as stage 3 rolls it out); solved if every robot reaches its goal
+without a collision; its sum of costs over the window's
 lowest (:func:`~dcte_sb3.search.joint_states.lowest_sum_of_costs`, measured offline after the
 rollout); milliseconds per window (the rollout and the env's steps). Targets (issue 42): 90 %
 solved, at most 1.05 times the lowest cost, at most 20 ms per window.
@@ -35,19 +37,24 @@ from rows import write_rows
 from stage3_windows import STORED_WINDOWS, WINDOW, stored_windows
 
 from dcte_sb3.plans.conflicts import detect_conflicts
-from dcte_sb3.pretrain.resolver import greedy_rollout
 from dcte_sb3.pretrain.windows import windows
-from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, load_resolver
+from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, load_resolver, resolver_rollout
 from dcte_sb3.search.joint_states import lowest_sum_of_costs
 from dcte_sb3.stages.replan import collision_area, conflict_partners, window_env
 
+#: the two ways of rolling the resolver out: its plain greedy actions, and those among the joint
+#: actions that collide with nothing in the next step (what stage 3 does)
+ROLLOUTS = {"greedy": False, "masked": True}
+
 
 def measured(model, env, **row) -> dict:
-    started = time.perf_counter()
-    rollout = greedy_rollout(model, env)
-    ms = 1000 * (time.perf_counter() - started)
-    lowest = lowest_sum_of_costs(env)
-    return row | dict(solved=rollout.solved, cost=rollout.cost, lowest_cost=lowest, ms=round(ms, 2))
+    for name, masked in ROLLOUTS.items():
+        started = time.perf_counter()
+        rollout = resolver_rollout(model, env, masked=masked)
+        ms = 1000 * (time.perf_counter() - started)
+        solved = rollout.solved
+        row |= {f"{name}_solved": solved, f"{name}_cost": rollout.cost if solved else None, f"{name}_ms": round(ms, 2)}
+    return row | dict(lowest_cost=lowest_sum_of_costs(env))
 
 
 def fresh_rows(model, canvas: int, count: int, seed: int) -> list[dict]:
@@ -66,7 +73,8 @@ def stored_rows(model, canvas: int) -> list[dict]:
             conflicts = detect_conflicts(plan)
             area = collision_area(problem, plan, group, conflicts, **(WINDOW | {"margin": margin}))
             case = dict(windows="stored", case=f"{path.stem}: {name}", family=path.stem.split("_")[0])
-            unfit = dict(fits=False, solved=False, cost=None, lowest_cost=None, ms=None)
+            unfit = {f"{name}_{key}": value for name in ROLLOUTS for key, value in UNSOLVED.items()}
+            unfit |= dict(fits=False, lowest_cost=None)
             if len(group) != ROBOTS:  # the resolver plans for pairs; stage 3 trains the rest
                 rows.append(case | unfit)
                 continue
@@ -79,16 +87,25 @@ def stored_rows(model, canvas: int) -> list[dict]:
     return rows
 
 
-def summary(rows: list[dict]) -> str:
-    solved = [row for row in rows if row["solved"]]
-    ratios = [row["cost"] / max(1, row["lowest_cost"]) for row in solved]
+UNSOLVED = {"solved": False, "cost": None, "ms": None}
+
+
+def summary(rows: list[dict], rollout: str) -> str:
+    solved = [row for row in rows if row[f"{rollout}_solved"]]
+    ratios = [row[f"{rollout}_cost"] / max(1, row["lowest_cost"]) for row in solved]
     within = sum(ratio <= 1.05 for ratio in ratios) / len(ratios) if ratios else 0.0
     median = statistics.median(ratios) if ratios else float("nan")
-    ms = statistics.median(row["ms"] for row in rows if row["ms"] is not None)
+    ms = statistics.median(row[f"{rollout}_ms"] for row in rows if row[f"{rollout}_ms"] is not None)
     return (
-        f"{len(solved)} of {len(rows)} solved ({len(solved) / len(rows):.1%}) | cost / lowest, median {median:.3f}"
-        f" | {within:.0%} of the solved within 1.05 | {ms:.1f} ms per window (median)"
+        f"{rollout}: {len(solved)} of {len(rows)} solved ({len(solved) / len(rows):.1%}) | cost / lowest, median"
+        f" {median:.3f} | {within:.0%} of the solved within 1.05 | {ms:.1f} ms per window (median)"
     )
+
+
+def report(title: str, rows: list[dict]) -> None:
+    print(title)
+    for rollout in ROLLOUTS:
+        print(f"  {summary(rows, rollout)}")
 
 
 def main() -> None:
@@ -108,12 +125,12 @@ def main() -> None:
         f"({resolver.card.get('command', '?')})"
     )
     rows = fresh_rows(resolver.model, resolver.canvas, args.windows, args.window_seed)
-    print(f"fresh windows (window seed {args.window_seed}): {summary(rows)}")
+    report(f"fresh windows (window seed {args.window_seed}):", rows)
     for family in ("random", "room", "maze"):
-        print(f"  {family}: {summary([row for row in rows if row['family'] == family])}")
+        report(f"  of them on {family} maps:", [row for row in rows if row["family"] == family])
     if args.stored:
         stored = stored_rows(resolver.model, resolver.canvas)
-        print(f"stored windows (benchmarks/windows/): {summary(stored)}")
+        report("stored windows (benchmarks/windows/):", stored)
         rows += stored
     if args.csv:
         write_rows(args.csv, [row | {"resolver": resolver.card["digest"]} for row in rows])

@@ -5,11 +5,10 @@ import pytest
 
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
+from dcte_sb3.search.joint_rules import colliding_steps, is_valid_joint_plan, safe_actions
 from dcte_sb3.search.joint_states import (
     SearchLimitReached,
-    colliding_steps,
     fewest_steps_to_success,
-    is_valid_joint_plan,
     lowest_sum_of_costs,
     shortest_solution,
 )
@@ -241,3 +240,26 @@ def test_a_search_keeps_to_the_runs_deadline_between_its_steps(search, deadline_
         search(env, deadline=cut)
     assert cut.checked == 4
     assert search(env, deadline=Deadline.after(600)) == expected
+
+
+def test_the_safe_actions_are_those_that_step_the_env_without_a_collision():
+    rng = np.random.default_rng(3)
+    envs = [env for env in (random_env(rng, n) for n in [2] * 60 + [3] * 20) if env is not None]
+    checked = refused = 0
+    for env in envs:
+        env.reset(seed=0)
+        safe = safe_actions(env)
+        for _ in range(4):  # a few states along a random walk of the env
+            allowed = safe()
+            state = (env.positions, env.at_goal, env.t - env.start_time)
+            for action in range(int(env.action_space.n)):
+                env._restore(*state)
+                _, _, _, _, info = env.step(action)
+                assert allowed[action] == (not np.any(info["collided"])), (action, state)
+                checked += 1
+                refused += not allowed[action]
+            env._restore(*state)
+            _, _, terminated, truncated, _ = env.step(int(rng.integers(env.action_space.n)))
+            if terminated or truncated:
+                break
+    assert checked > 1000 and refused > 100

@@ -40,12 +40,8 @@ from dcte_sb3.rl.agent import joint_agent
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.training import TrainingResult
 from dcte_sb3.runtime.context import RunContext
-from dcte_sb3.search.joint_states import (
-    SearchLimitReached,
-    is_valid_joint_plan,
-    lowest_sum_of_costs,
-    shortest_solution,
-)
+from dcte_sb3.search.joint_rules import is_valid_joint_plan
+from dcte_sb3.search.joint_states import SearchLimitReached, lowest_sum_of_costs, shortest_solution
 from dcte_sb3.stages.replan import (
     collision_area,
     replan_jointly,

@@ -22,6 +22,7 @@ from torch.nn import functional as F
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.pretrain.windows import Window
 from dcte_sb3.rl.per_dqn import PERDQN
+from dcte_sb3.rl.resolver import greedy_action
 from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan
 
 
@@ -147,15 +148,17 @@ class Rollout:
     states: tuple[tuple[np.ndarray, np.ndarray, int], ...]
 
 
-def greedy_rollout(model: PERDQN, env: JointActionGridEnv) -> Rollout:
-    """The resolver's greedy actions in ``env`` from its reset, to success or its step limit."""
+def greedy_rollout(model: PERDQN, env: JointActionGridEnv, masked: bool = False) -> Rollout:
+    """The resolver's greedy actions in ``env`` from its reset, to success, its step limit or a
+    collision; with ``masked``, among the joint actions that collide with nothing in the next
+    step, as stage 3 rolls it out (:func:`~dcte_sb3.rl.resolver.resolver_rollout`)."""
     obs, _ = env.reset(seed=0)
     states = [(env.positions, env.at_goal, 0)]
+    choose = greedy_action(model, env, masked)
     # the last step each robot stood off its goal (-1: never): its cost is one step more
     away = np.where((env.positions == env.goals).all(axis=1), -1, 0)
     for step in range(1, env.max_episode_steps + 1):
-        action, _ = model.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(int(action))
+        obs, _, terminated, truncated, info = env.step(choose(obs))
         if np.any(info["collided"]):
             return Rollout(False, None, tuple(states))
         away[~(env.positions == env.goals).all(axis=1)] = step
@@ -176,13 +179,15 @@ def teacher_from(env: JointActionGridEnv, state: tuple[np.ndarray, np.ndarray, i
         return None
 
 
-def dagger_demonstrations(model: PERDQN, windows: Sequence[Window], per_window: int = 4) -> Demonstrations:
+def dagger_demonstrations(
+    model: PERDQN, windows: Sequence[Window], per_window: int = 4, masked: bool = False
+) -> Demonstrations:
     """Demonstrations from the states the resolver's greedy rollouts reach: at up to
     ``per_window`` states of each rollout that failed, the search's plan from there."""
     demonstrations = Demonstrations.empty()
     for window in windows:
         env = window.env()
-        rollout = greedy_rollout(model, env)
+        rollout = greedy_rollout(model, env, masked)
         if rollout.solved:
             continue
         for state in rollout.states[1 : per_window + 1]:

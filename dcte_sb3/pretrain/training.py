@@ -68,6 +68,7 @@ class ResolverTraining:
     dagger_rounds: int = 4
     learning_rate: float = 1e-3
     gamma: float = 0.9
+    masked_rollouts: bool = False
     network: ResolverNetwork = field(default_factory=ResolverNetwork)
     families: WindowFamilies = field(default_factory=WindowFamilies)
     settings: PretrainSettings = field(default_factory=PretrainSettings)
@@ -105,14 +106,14 @@ def draw_windows(
     return drawn
 
 
-def solved_share(model: PERDQN, sample: Sequence[Window], size: int) -> dict[str, float]:
-    """One greedy rollout per window on a canvas of ``size``: the share solved, and
-    milliseconds per window."""
+def solved_share(model: PERDQN, sample: Sequence[Window], size: int, masked: bool) -> dict[str, float]:
+    """One greedy rollout per window on a canvas of ``size`` (``masked`` or not): the share
+    solved, and milliseconds per window."""
     solved, seconds = 0, []
     for window in sample:
         env = window.env(observation_kwargs={"size": size})
         started = time.perf_counter()
-        rollout = greedy_rollout(model, env)
+        rollout = greedy_rollout(model, env, masked)
         seconds.append(time.perf_counter() - started)
         solved += rollout.solved
     return {"solved": solved / len(sample), "ms_per_window": 1000 * statistics.median(seconds)}
@@ -143,11 +144,11 @@ def train_resolver(
     rounds = []
     for round_ in range(training.dagger_rounds + 1):
         if round_:
-            demonstrations.extend(dagger_demonstrations(model, train))
+            demonstrations.extend(dagger_demonstrations(model, train, masked=training.masked_rollouts))
         pretrain_steps(model, demonstrations, training.settings, rng, on_step)
         measured = {"train/demonstrations": len(demonstrations)}
         for kind, sample in (("train", train[: training.eval_windows]), ("eval", fresh)):
-            shares = solved_share(model, sample, training.network.size)
+            shares = solved_share(model, sample, training.network.size, training.masked_rollouts)
             measured |= {f"{kind}/{key}": value for key, value in shares.items()}
         record(measured, (round_ + 1) * training.settings.gradient_steps)
         rounds.append({"round": round_, **measured})

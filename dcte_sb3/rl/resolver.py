@@ -17,6 +17,7 @@ import io
 import json
 import os
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,8 +26,10 @@ import numpy as np
 import torch as th
 
 from dcte_sb3.envs import JointActionGridEnv
+from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.canvas import CanvasCNN
 from dcte_sb3.rl.per_dqn import PERDQN
+from dcte_sb3.search.joint_rules import safe_actions
 
 #: the resolver the package ships
 SHIPPED = Path(__file__).resolve().parents[1] / "pretrained" / "resolver.zip"
@@ -133,3 +136,37 @@ def load_resolver(path: Path | str | None = None) -> PretrainedResolver:
     model.q_net_target.load_state_dict(model.q_net.state_dict())
     model.policy.set_training_mode(False)
     return PretrainedResolver(model, card)
+
+
+def resolver_rollout(model: PERDQN, env: JointActionGridEnv, masked: bool = True) -> GreedyRollout:
+    """One episode of ``model``'s greedy joint actions in ``env`` from its reset; with
+    ``masked``, among the joint actions that collide with nothing in the next step
+    (:func:`~dcte_sb3.search.joint_rules.safe_actions`), so that the rollout fails by running
+    out of steps, or where no joint action is safe. It ends at its first collision."""
+    obs, info = env.reset(seed=0)
+    choose = greedy_action(model, env, masked)
+    positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
+    collided = False
+    while True:
+        obs, _, terminated, truncated, info = env.step(choose(obs))
+        positions.append([tuple(map(int, cell)) for cell in info["positions"]])
+        collided |= bool(np.any(info["collided"]))
+        if terminated or truncated or collided:  # a collision leaves it unsolved: no need to go on
+            return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
+
+
+def greedy_action(model: PERDQN, env: JointActionGridEnv, masked: bool) -> Callable[[np.ndarray], int]:
+    """``model``'s greedy joint action for an observation of ``env``'s current state; with
+    ``masked``, among those that collide with nothing in the next step (all where none is)."""
+    safe = safe_actions(env) if masked else None
+
+    def choose(obs: np.ndarray) -> int:
+        with th.no_grad():
+            q_values = model.q_net(th.as_tensor(obs[None], dtype=th.float32))[0].numpy()
+        if safe is not None:
+            allowed = safe()
+            if allowed.any():
+                q_values = np.where(allowed, q_values, -np.inf)
+        return int(np.argmax(q_values))
+
+    return choose

@@ -53,6 +53,9 @@ OFFLINE_TEACHER: dict[str, str] = {
 }
 PLAN_CHECK: dict[str, str] = {
     "waits_dropped_by_plan_check": "waits and loops dropped from the learned plan where a validity check allows",
+    "resolver_actions_checked_one_step_ahead": (
+        "the resolver's rollout takes its best joint action among those that collide with nothing in the next step"
+    ),
 }
 ASSISTS: dict[str, str] = SINGLE_ROBOT_DISTANCE | JOINT_SEARCH | OFFLINE_TEACHER | PLAN_CHECK
 

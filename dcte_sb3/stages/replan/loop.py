@@ -313,7 +313,7 @@ def stage3_assists(agent: Any, **knobs: Any) -> tuple[str, ...]:
         )
         names += [name for name, on in switched if on]
     if knob["resolver"] is not None:
-        names.append("resolver_pretrained_on_search_plans")
+        names += ["resolver_pretrained_on_search_plans", "resolver_actions_checked_one_step_ahead"]
     if knob["drop_needless_waits"]:
         names.append("waits_dropped_by_plan_check")
     return tuple(names)

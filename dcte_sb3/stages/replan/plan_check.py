@@ -9,9 +9,7 @@ from dataclasses import replace
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.plans.splice import revisit_cuts
 from dcte_sb3.rl.callbacks import GreedyRollout
-from dcte_sb3.search.joint_states import (
-    is_valid_joint_plan,
-)
+from dcte_sb3.search.joint_rules import is_valid_joint_plan
 
 
 def judged(env: JointActionGridEnv, rested: tuple[int, ...], drop_waits: bool, rollout: GreedyRollout) -> GreedyRollout:

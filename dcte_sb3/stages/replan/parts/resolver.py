@@ -4,7 +4,9 @@ weights on the area (``fine_tune_steps``), before the attempt trains from scratc
 
 The resolver (:mod:`dcte_sb3.pretrain`) learned offline from the exact search's plans of
 windows on generated maps; at solve time nothing searches. Its rollout runs in the area's env on
-its canvas (the same window, obstacles and reservations, the resolver's own env options), and
+its canvas (the same window, obstacles and reservations, the resolver's own env options), its
+greedy joint action at each step taken among those that collide with nothing in the next step
+(``resolver_actions_checked_one_step_ahead``: the env's rules, one step ahead), and
 its plan is kept only where it is a valid joint plan of the group's own env (the attempt's
 probe), judged as a training's plan is. The attempt record's ``resolver`` says what it came to
 and in how many milliseconds; the group's ``solved_by`` says whether inference, fine-tuning or
@@ -20,10 +22,10 @@ from typing import TYPE_CHECKING, Any
 
 from dcte_sb3.envs import JointActionGridEnv
 from dcte_sb3.rl.agent import model_factory
-from dcte_sb3.rl.callbacks import GreedyRollout, greedy_rollout
-from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver
+from dcte_sb3.rl.callbacks import GreedyRollout
+from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver, resolver_rollout
 from dcte_sb3.rl.training import train_on_grid
-from dcte_sb3.search.joint_states import is_valid_joint_plan
+from dcte_sb3.search.joint_rules import is_valid_joint_plan
 from dcte_sb3.stages.replan.area import Replan
 from dcte_sb3.stages.replan.plan_check import judged
 
@@ -57,7 +59,8 @@ def resolve_first(group: GroupReplanning, attempt: Attempt) -> Replan | None:
         return None
     started = time.perf_counter()
     group.assists.use("resolver_pretrained_on_search_plans")
-    plan = _kept(attempt, greedy_rollout(resolver.model, env), group.settings.drop_needless_waits)
+    group.assists.use("resolver_actions_checked_one_step_ahead")
+    plan = _kept(attempt, resolver_rollout(resolver.model, env), group.settings.drop_needless_waits)
     record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
     if plan is not None:
         record["result"] = f"solved by inference in {plan.steps} local steps"
