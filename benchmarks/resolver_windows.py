@@ -18,7 +18,8 @@ plain greedy actions (``greedy``), and its greedy actions among those that colli
 in the next step (``masked``, as stage 3 rolls it out); solved if every robot reaches its goal
 without a collision; its sum of costs over the window's
 lowest (:func:`~dcte_sb3.search.joint_states.lowest_sum_of_costs`, measured offline after the
-rollout); milliseconds per window (the rollout and the env's steps). Targets (issue 42): 90 %
+rollout), also as stage 3 keeps a masked one, without the waits and loops it does not need;
+milliseconds per window (the rollout and the env's steps). Targets (issue 42): 90 %
 solved, at most 1.05 times the lowest cost, at most 20 ms per window.
 """
 
@@ -41,6 +42,7 @@ from dcte_sb3.pretrain.windows import windows
 from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, load_resolver, resolver_rollout
 from dcte_sb3.search.joint_states import lowest_sum_of_costs
 from dcte_sb3.stages.replan import collision_area, conflict_partners, window_env
+from dcte_sb3.stages.replan.plan_check import without_needless_waits
 
 #: the two ways of rolling the resolver out: its plain greedy actions, and those among the joint
 #: actions that collide with nothing in the next step (what stage 3 does)
@@ -54,6 +56,8 @@ def measured(model, env, **row) -> dict:
         ms = 1000 * (time.perf_counter() - started)
         solved = rollout.solved
         row |= {f"{name}_solved": solved, f"{name}_cost": rollout.cost if solved else None, f"{name}_ms": round(ms, 2)}
+        if masked:  # what stage 3 keeps of it: without the waits and loops it does not need
+            row["masked_kept_cost"] = without_needless_waits(env, rollout).cost if solved else None
     return row | dict(lowest_cost=lowest_sum_of_costs(env))
 
 
@@ -74,7 +78,7 @@ def stored_rows(model, canvas: int) -> list[dict]:
             area = collision_area(problem, plan, group, conflicts, **(WINDOW | {"margin": margin}))
             case = dict(windows="stored", case=f"{path.stem}: {name}", family=path.stem.split("_")[0])
             unfit = {f"{name}_{key}": value for name in ROLLOUTS for key, value in UNSOLVED.items()}
-            unfit |= dict(fits=False, lowest_cost=None)
+            unfit |= dict(fits=False, lowest_cost=None, masked_kept_cost=None)
             if len(group) != ROBOTS:  # the resolver plans for pairs; stage 3 trains the rest
                 rows.append(case | unfit)
                 continue
@@ -106,6 +110,11 @@ def report(title: str, rows: list[dict]) -> None:
     print(title)
     for rollout in ROLLOUTS:
         print(f"  {summary(rows, rollout)}")
+    kept = [row["masked_kept_cost"] / max(1, row["lowest_cost"]) for row in rows if row["masked_solved"]]
+    if kept:
+        within = sum(ratio <= 1.05 for ratio in kept) / len(kept)
+        median = statistics.median(kept)
+        print(f"  masked, as stage 3 keeps it: cost / lowest, median {median:.3f} | {within:.0%} within 1.05")
 
 
 def main() -> None:

@@ -11,6 +11,7 @@ dagger_rounds: 4       # rounds that add the search's plans from where the resol
 learning_rate: 0.001   # Adam's, for the DQfD steps
 gamma: 0.9             # the TD loss's discount, stage 3's DQN's
 masked_rollouts: false # roll out as stage 3 does (among the joint actions safe one step ahead) in DAgger
+teacher: fewest_steps  # the search's plans it learns: fewest_steps (joint steps) or lowest_cost (sum of costs)
 network:
   size: 11             # the canvas's side: the largest window the resolver plans in
   channels: [16, 32, 32]  # the 3 x 3 convolutions' output channels

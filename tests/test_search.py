@@ -5,10 +5,12 @@ import pytest
 
 from dcte_sb3.deadline import Deadline, TimeLimitReached
 from dcte_sb3.envs import JointActionGridEnv, SingleRobotGridEnv, SpaceTimeReservations
+from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.search.joint_rules import colliding_steps, is_valid_joint_plan, safe_actions
 from dcte_sb3.search.joint_states import (
     SearchLimitReached,
     fewest_steps_to_success,
+    lowest_cost_plan,
     lowest_sum_of_costs,
     shortest_solution,
 )
@@ -263,3 +265,24 @@ def test_the_safe_actions_are_those_that_step_the_env_without_a_collision():
             if terminated or truncated:
                 break
     assert checked > 1000 and refused > 100
+
+
+def test_the_lowest_cost_plan_is_valid_and_costs_the_lowest_sum_of_costs():
+    rng = np.random.default_rng(5)
+    envs = [env for env in (random_env(rng, n) for n in [1] * 20 + [2] * 60 + [3] * 20) if env is not None]
+    planned = 0
+    for env in envs:
+        plan = lowest_cost_plan(env)
+        lowest = lowest_sum_of_costs(env)
+        assert (plan is None) == (lowest is None)
+        if plan is None:
+            continue
+        obs, info = env.reset(seed=0)
+        positions = [info["positions"]]
+        for action in plan:
+            _, _, _, _, info = env.step(action)
+            positions.append(info["positions"])
+        rollout = GreedyRollout([[tuple(map(int, cell)) for cell in step] for step in positions], True, False)
+        assert is_valid_joint_plan(env, positions) and rollout.cost == lowest
+        planned += len(plan) > 0
+    assert planned >= 20

@@ -20,10 +20,10 @@ import torch as th
 from torch.nn import functional as F
 
 from dcte_sb3.envs import JointActionGridEnv
-from dcte_sb3.pretrain.windows import Window
+from dcte_sb3.pretrain.windows import TEACHERS, Window
 from dcte_sb3.rl.per_dqn import PERDQN
 from dcte_sb3.rl.resolver import greedy_action
-from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan
+from dcte_sb3.search.joint_states import SearchLimitReached
 
 
 @dataclass(frozen=True)
@@ -170,17 +170,19 @@ def greedy_rollout(model: PERDQN, env: JointActionGridEnv, masked: bool = False)
     return Rollout(False, None, tuple(states))
 
 
-def teacher_from(env: JointActionGridEnv, state: tuple[np.ndarray, np.ndarray, int]) -> list[int] | None:
-    """The search's fewest actions to success from ``state`` of ``env`` (``None``: none, or
-    too many joint states to decide)."""
+def teacher_from(
+    env: JointActionGridEnv, state: tuple[np.ndarray, np.ndarray, int], teacher: str = "fewest_steps"
+) -> list[int] | None:
+    """The named teacher's plan (:data:`~dcte_sb3.pretrain.windows.TEACHERS`) from ``state`` of
+    ``env`` (``None``: none, or too many joint states to decide)."""
     try:
-        return fewest_steps_plan(env, start=state[0], elapsed=state[2])
+        return TEACHERS[teacher](env, start=state[0], elapsed=state[2])
     except SearchLimitReached:
         return None
 
 
 def dagger_demonstrations(
-    model: PERDQN, windows: Sequence[Window], per_window: int = 4, masked: bool = False
+    model: PERDQN, windows: Sequence[Window], per_window: int = 4, masked: bool = False, teacher: str = "fewest_steps"
 ) -> Demonstrations:
     """Demonstrations from the states the resolver's greedy rollouts reach: at up to
     ``per_window`` states of each rollout that failed, the search's plan from there."""
@@ -191,7 +193,7 @@ def dagger_demonstrations(
         if rollout.solved:
             continue
         for state in rollout.states[1 : per_window + 1]:
-            actions = teacher_from(env, state)
+            actions = teacher_from(env, state, teacher)
             if actions:
                 env._restore(*state)
                 demonstrations.add_rollout(env, actions)

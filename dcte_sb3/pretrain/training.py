@@ -27,7 +27,7 @@ from dcte_sb3.pretrain.resolver import (
     pretrain_steps,
     teacher_demonstrations,
 )
-from dcte_sb3.pretrain.windows import Window, WindowFamilies, windows
+from dcte_sb3.pretrain.windows import TEACHERS, Window, WindowFamilies, windows
 from dcte_sb3.rl.per_dqn import PERDQN
 from dcte_sb3.rl.resolver import new_resolver
 
@@ -69,6 +69,7 @@ class ResolverTraining:
     learning_rate: float = 1e-3
     gamma: float = 0.9
     masked_rollouts: bool = False
+    teacher: str = "fewest_steps"
     network: ResolverNetwork = field(default_factory=ResolverNetwork)
     families: WindowFamilies = field(default_factory=WindowFamilies)
     settings: PretrainSettings = field(default_factory=PretrainSettings)
@@ -79,6 +80,8 @@ class ResolverTraining:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
         if self.dagger_rounds < 0 or self.settings.gradient_steps < 1 or self.settings.batch_size < 1:
             raise ValueError("dagger_rounds must be at least 0, and gradient_steps and batch_size at least 1")
+        if self.teacher not in TEACHERS:
+            raise ValueError(f"teacher must be one of {', '.join(TEACHERS)}, got {self.teacher!r}")
         if not 3 <= self.network.size <= 32:
             raise ValueError(f"network.size must be 3 to 32 cells, got {self.network.size}")
 
@@ -98,7 +101,9 @@ def _plain(value: Any) -> Any:
 def draw_windows(
     seed: int, stream: int, count: int, training: ResolverTraining, progress: Callable[[int], None]
 ) -> list[Window]:
-    source: Iterator[Window] = windows(seed=seed * 2 + stream, families=training.families, canvas=training.network.size)
+    source: Iterator[Window] = windows(
+        seed=seed * 2 + stream, families=training.families, canvas=training.network.size, teacher=training.teacher
+    )
     drawn = []
     for window in itertools.islice(source, count):
         drawn.append(window)
@@ -144,7 +149,8 @@ def train_resolver(
     rounds = []
     for round_ in range(training.dagger_rounds + 1):
         if round_:
-            demonstrations.extend(dagger_demonstrations(model, train, masked=training.masked_rollouts))
+            more = dagger_demonstrations(model, train, masked=training.masked_rollouts, teacher=training.teacher)
+            demonstrations.extend(more)
         pretrain_steps(model, demonstrations, training.settings, rng, on_step)
         measured = {"train/demonstrations": len(demonstrations)}
         for kind, sample in (("train", train[: training.eval_windows]), ("eval", fresh)):

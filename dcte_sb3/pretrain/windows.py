@@ -7,13 +7,14 @@ broken at random, as stage 1's learned paths break them), and one conflict betwe
 (:func:`~dcte_sb3.stages.replan.area.collision_area`, stage 3's margin and conflict steps) and
 the window's joint env (:func:`~dcte_sb3.stages.replan.area.window_env`), the other robots'
 paths as reservations. The exact search gives the window's teacher plan, offline: the fewest
-joint steps to success (:func:`~dcte_sb3.search.joint_states.fewest_steps_plan`). Windows larger
+joint steps to success (:func:`~dcte_sb3.search.joint_states.fewest_steps_plan`) or the lowest
+sum of costs (:func:`~dcte_sb3.search.joint_states.lowest_cost_plan`). Windows larger
 than the resolver's canvas, and windows with no joint plan, are drawn again.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,10 +26,17 @@ from dcte_sb3.plans.plan import CollisionArea, Plan
 from dcte_sb3.plans.problem import PlanningProblem
 from dcte_sb3.rl.resolver import RESOLVER_ENV
 from dcte_sb3.search.astar import shortest_path
-from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan
+from dcte_sb3.search.joint_states import SearchLimitReached, fewest_steps_plan, lowest_cost_plan
 from dcte_sb3.stages.replan.area import collision_area, window_env
 from dcte_sb3.world.generated import maze_map, random_map, room_map
 from dcte_sb3.world.random_grid import largest_free_area
+
+#: the teachers by name: the exact search's plan of the fewest joint steps, or of the lowest
+#: sum of costs; each ``(env, start=None, elapsed=0) -> actions or None``
+TEACHERS: dict[str, Callable[..., list[int] | None]] = {
+    "fewest_steps": fewest_steps_plan,
+    "lowest_cost": lowest_cost_plan,
+}
 
 
 @dataclass(frozen=True)
@@ -98,9 +106,11 @@ def sample_windows(
     canvas: int = 11,
     margin: int = 2,
     per_map: int = 4,
+    teacher: str = "fewest_steps",
 ) -> list[Window]:
     """The windows of up to ``per_map`` pairs in conflict on one drawn map and plan (fewer where
-    a pair's window is over ``canvas`` cells a side, has no joint env, or no joint plan)."""
+    a pair's window is over ``canvas`` cells a side, has no joint env, or no joint plan), each
+    with the plan of the named :data:`TEACHERS`."""
     drawn = _problem_and_plan(rng, families)
     if drawn is None:
         return []
@@ -111,19 +121,21 @@ def sample_windows(
     for index in rng.permutation(len(pairs))[:per_map]:
         area = collision_area(problem, plan, pairs[index], conflicts, margin, max_conflict_steps=4)
         if max(area.shape) <= canvas:
-            window = _taught(family, problem, plan, area)
+            window = _taught(family, problem, plan, area, TEACHERS[teacher])
             if window is not None:
                 found.append(window)
     return found
 
 
-def _taught(family: str, problem: PlanningProblem, plan: Plan, area: CollisionArea) -> Window | None:
+def _taught(
+    family: str, problem: PlanningProblem, plan: Plan, area: CollisionArea, teach: Callable[..., list[int] | None]
+) -> Window | None:
     try:
         env = window_env(problem, plan, area, RESOLVER_ENV)
     except ValueError:
         return None
     try:
-        teacher = fewest_steps_plan(env)
+        teacher = teach(env)
     except SearchLimitReached:
         return None
     if teacher is None:
@@ -133,8 +145,10 @@ def _taught(family: str, problem: PlanningProblem, plan: Plan, area: CollisionAr
     return Window(env.grid, starts, goals, env.reservations, env.max_episode_steps, tuple(teacher), family)
 
 
-def windows(seed: int, families: WindowFamilies = WindowFamilies(), canvas: int = 11) -> Iterator[Window]:
-    """Windows without end, reproducible from ``seed``."""
+def windows(
+    seed: int, families: WindowFamilies = WindowFamilies(), canvas: int = 11, teacher: str = "fewest_steps"
+) -> Iterator[Window]:
+    """Windows without end, reproducible from ``seed``, taught by the named :data:`TEACHERS`."""
     rng = np.random.default_rng([seed, 42])
     while True:
-        yield from sample_windows(rng, families, canvas)
+        yield from sample_windows(rng, families, canvas, teacher=teacher)

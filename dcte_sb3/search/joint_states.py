@@ -7,7 +7,7 @@
   window holds any joint plan at all (tested against :func:`shortest_solution`);
 * :func:`fewest_steps_plan` is that search's plan itself (an offline teacher's);
 * :func:`lowest_sum_of_costs` is the lowest sum of costs any such plan can have, by which stage 3
-  knows when a learned plan cannot improve any more;
+  knows when a learned plan cannot improve any more, and :func:`lowest_cost_plan` such a plan;
 * the rules they expand by, and the checks of a given plan by the same rules, are
   :mod:`~dcte_sb3.search.joint_rules`'s.
 """
@@ -185,7 +185,7 @@ def lowest_sum_of_costs(
     if rules.done(rules.starts[None, :], env.start_time).all():
         return 0
     zero = np.zeros(1, dtype=np.int64)
-    states, staying, cost = _may_stay(rules, rules.starts[None, :], zero, zero)
+    states, staying, cost, _ = _may_stay(rules, rules.starts[None, :], zero, zero)
     if len(rested):
         # a robot on its goal at the start that does not stay there from now on leaves it
         on_goal = (rules.starts == rules.goals) & (np.asarray(rested, dtype=np.int64) > 0)
@@ -205,7 +205,7 @@ def lowest_sum_of_costs(
             lowest = int(cost[done].min())
             best = lowest if best is None else min(best, lowest)
         # the episode ends once every robot is on its goal: such states go no further
-        states, staying, cost = _may_stay(rules, states[~done], staying[~done], cost[~done])
+        states, staying, cost, _ = _may_stay(rules, states[~done], staying[~done], cost[~done])
         states, staying, cost = _cheapest(states, staying, cost)
         if best is not None:
             hopeful = cost + rules.remaining(states, staying) < best
@@ -215,6 +215,64 @@ def lowest_sum_of_costs(
         if len(states) > max_states:
             raise SearchLimitReached(f"more than {max_states} states {elapsed + 1} steps in")
     return best
+
+
+def lowest_cost_plan(
+    env: GridWorldEnv,
+    start: Sequence[tuple[int, int]] | None = None,
+    elapsed: int = 0,
+    max_states: int = DEFAULT_MAX_STATES,
+) -> list[int] | None:
+    """The joint actions of a plan of :func:`lowest_sum_of_costs`'s cost (its dynamic
+    programming, each kept state with the state and action it came from), from ``env``'s reset
+    state or from the robots on the ``start`` cells ``elapsed`` steps in; ``None`` when none
+    exists within ``max_episode_steps``. An offline teacher's plans (:mod:`dcte_sb3.pretrain`).
+
+    :raises SearchLimitReached: when a step's set would hold more than ``max_states`` states.
+    """
+    rules = JointRules.of(env)
+    first = rules.starts[None, :] if start is None else rules.flat(start)[None, :]
+    if rules.done(first, env.start_time + elapsed).all():
+        return []
+    zero = np.zeros(1, dtype=np.int64)
+    states, staying, cost, _ = _may_stay(rules, first, zero, zero)
+    came_from: list[tuple[np.ndarray, np.ndarray]] = []  # per step: each kept state's parent and action
+    best: tuple[int, int, int, int] | None = None  # cost, step, parent, action
+    for step in range(elapsed, env.max_episode_steps):
+        ok, new = rules.transitions(states, env.start_time + step)
+        stays = (staying[:, None] >> np.arange(states.shape[1])) & 1 == 1
+        ok &= ~(stays[:, None, :] & (rules.offsets != 0)[None]).any(axis=2)
+        parent, action = np.nonzero(ok)
+        reached, paid = new[parent, action], cost[parent] + (~stays[parent]).sum(axis=1)
+        done = rules.done(reached, env.start_time + step + 1)
+        if done.any():
+            i = np.flatnonzero(done)[np.argmin(paid[done])]
+            if best is None or paid[i] < best[0]:
+                best = (int(paid[i]), len(came_from), int(parent[i]), int(action[i]))
+        states, staying, cost, origin = _may_stay(rules, reached[~done], staying[parent][~done], paid[~done])
+        kept = _cheapest_rows(states, staying, cost)
+        if best is not None:
+            kept = kept[cost[kept] + rules.remaining(states[kept], staying[kept]) < best[0]]
+        came_from.append((parent[~done][origin][kept], action[~done][origin][kept]))
+        states, staying, cost = states[kept], staying[kept], cost[kept]
+        if len(states) == 0:
+            break
+        if len(states) > max_states:
+            raise SearchLimitReached(f"more than {max_states} states {step + 1} steps in")
+    if best is None:
+        return None
+    _, layer, parent, action = best
+    return _actions_to(parent, came_from[:layer]) + [action]
+
+
+def _cheapest_rows(states: np.ndarray, staying: np.ndarray, cost: np.ndarray) -> np.ndarray:
+    """The row of each distinct (cells, staying robots) with its lowest cost (the first of equals)."""
+    if len(states) == 0:
+        return np.arange(0)
+    _, inverse = np.unique(np.column_stack([states, staying]), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    order = np.lexsort((cost, inverse))
+    return order[np.r_[True, inverse[order][1:] != inverse[order][:-1]]]
 
 
 def _costed_successors(
@@ -231,15 +289,18 @@ def _costed_successors(
 
 def _may_stay(
     rules: JointRules, states: np.ndarray, staying: np.ndarray, cost: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Each state, and a copy of it for every way its robots on their goals may choose to stay."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each state, and a copy of it for every way its robots on their goals may choose to stay;
+    last, the row each comes from."""
+    origin = np.arange(len(states))
     for robot in range(states.shape[1]):
         bit = 1 << robot
         may = (states[:, robot] == rules.goals[robot]) & (staying & bit == 0)
         states = np.concatenate([states, states[may]])
         staying = np.concatenate([staying, staying[may] | bit])
         cost = np.concatenate([cost, cost[may]])
-    return states, staying, cost
+        origin = np.concatenate([origin, origin[may]])
+    return states, staying, cost, origin
 
 
 def _cheapest(states: np.ndarray, staying: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
