@@ -1,6 +1,8 @@
 """Stage 3's resolver part (dcte_sb3/stages/replan/parts/resolver.py): the pretrained resolver's
 plan first, then its fine-tuning, then training, in that order, and the report says which."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from stage3_cases import agent, corridor
@@ -12,32 +14,33 @@ from dcte_sb3.rl.resolver import RESOLVER_ENV, new_resolver, save_resolver
 from dcte_sb3.runtime.context import RunContext
 from dcte_sb3.search.joint_states import fewest_steps_plan
 from dcte_sb3.stages.replan import collision_area, conflict_partners, replan_jointly, window_env
+from dcte_sb3.stages.replan.parts import resolver as resolver_part
 from dcte_sb3.stages.replan.settings import JointReplanSettings
 
 NETWORK = {"size": 11, "channels": [4, 8], "net_arch": [32]}
 CARD = {"config": {"network": NETWORK, "learning_rate": 1e-3, "gamma": 0.9}}
 
 
-def _corridor_window_env():
+def _corridor_window_env(margin=2):
     problem, plan = corridor()
     conflicts = detect_conflicts(plan)
-    area = collision_area(problem, plan, (0, 1), conflicts, margin=2, max_conflict_steps=4)
+    area = collision_area(problem, plan, (0, 1), conflicts, margin=margin, max_conflict_steps=4)
     return window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=conflict_partners((0, 1), conflicts))
 
 
-def _resolver(tmp_path, taught: bool):
-    """An artefact of a small resolver: taught the corridor window's plan (it solves it), or
-    untrained."""
+def _resolver(tmp_path, taught: bool, margin=2):
+    """An artefact of a small resolver: taught the plan of the corridor window of ``margin``
+    (it solves it), or untrained."""
     model = new_resolver(NETWORK, 1e-3, 0.9, seed=0)
     if taught:
-        env = _corridor_window_env()
+        env = _corridor_window_env(margin)
         teacher = fewest_steps_plan(env)
         demonstrations = Demonstrations.empty()
         env.reset(seed=0)
         demonstrations.add_rollout(env, teacher)
         settings = PretrainSettings(gradient_steps=300, batch_size=16, target_update_interval=100)
         pretrain_steps(model, demonstrations, settings, np.random.default_rng(0))
-    return save_resolver(model, CARD, tmp_path / ("taught.zip" if taught else "untrained.zip"))
+    return save_resolver(model, CARD, tmp_path / (f"taught{margin}.zip" if taught else "untrained.zip"))
 
 
 def _replan(resolver, **knobs):
@@ -94,3 +97,24 @@ _SEARCH_PARTS_OFF = {
 def test_fine_tuning_needs_a_resolver():
     with pytest.raises(ValueError, match="fine_tune_steps must be at least 0, and 0 without a resolver"):
         JointReplanSettings(fine_tune_steps=100)
+
+
+def test_inference_goes_on_to_the_larger_areas_before_anything_trains(tmp_path, monkeypatch):
+    # a resolver taught the widest corridor window, made to fail on the narrower ones
+    real_rollout = resolver_part.resolver_rollout
+
+    def wide_only(model, env, masked=True):
+        rollout = real_rollout(model, env, masked)
+        return rollout if env.grid.shape[1] >= 7 else replace(rollout, success=False)
+
+    monkeypatch.setattr(resolver_part, "resolver_rollout", wide_only)
+    problem, plan, replan = _replan(_resolver(tmp_path, taught=True, margin=3), margin=1, search_areas=False,
+                                    **_SEARCH_PARTS_OFF)  # fmt: skip
+    details = replan.report.details
+    (attempt,) = details["attempts"]
+    assert details["solved_by"] == "inference" and replan.report.env_steps == 0
+    assert attempt["resolver"]["areas"] == 3 and attempt["resolver"]["result"].startswith(
+        "solved by inference on area 3"
+    )
+    assert replan.area.cols == (0, 7) and attempt["resolver"]["area"]["cols"] == [0, 7]
+    assert _spliced_is_valid(problem, plan, replan)

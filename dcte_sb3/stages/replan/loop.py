@@ -145,6 +145,8 @@ class GroupReplanning:
     first_area_blocker: tuple[int, int] | None = None
     first_area_searched: bool = False
     areas: list[CollisionArea] = field(default_factory=list)
+    # the sets of partners left out that the resolver has tried its areas with (resolver part)
+    resolver_tried: set[tuple[int, ...]] = field(default_factory=set)
 
     @classmethod
     def start(

@@ -1,16 +1,18 @@
 """The pretrained joint resolver first (``resolver``; the ``resolver_pretrained_on_search_plans``
-assist): its greedy rollout in a pair's area, and where that fails, a short fine-tuning of its
-weights on the area (``fine_tune_steps``), before the attempt trains from scratch.
+assist): its greedy rollout in a pair's area and in each larger area the schedule would try, and
+where all fail, a short fine-tuning of its weights on the area (``fine_tune_steps``), before the
+attempt trains from scratch.
 
 The resolver (:mod:`dcte_sb3.pretrain`) learned offline from the exact search's plans of
 windows on generated maps; at solve time nothing searches. Its rollout runs in the area's env on
 its canvas (the same window, obstacles and reservations, the resolver's own env options), its
 greedy joint action at each step taken among those that collide with nothing in the next step
-(``resolver_actions_checked_one_step_ahead``: the env's rules, one step ahead), and
-its plan is kept only where it is a valid joint plan of the group's own env (the attempt's
-probe), judged as a training's plan is. The attempt record's ``resolver`` says what it came to
-and in how many milliseconds; the group's ``solved_by`` says whether inference, fine-tuning or
-training ended it.
+(``resolver_actions_checked_one_step_ahead``: the env's rules, one step ahead), and its plan is
+kept only where it is a valid joint plan of the group's own env of that area, judged as a
+training's plan is. A rollout is deterministic, so the areas are tried once per set of partners
+left out of the confirmed paths. The attempt record's ``resolver`` says how many areas it tried,
+what it came to (and on which larger area) and in how many milliseconds; the group's
+``solved_by`` says whether inference, fine-tuning or training ended it.
 """
 
 from __future__ import annotations
@@ -21,12 +23,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from dcte_sb3.envs import JointActionGridEnv
+from dcte_sb3.plans.plan import CollisionArea
 from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver, resolver_rollout
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.search.joint_rules import is_valid_joint_plan
-from dcte_sb3.stages.replan.area import Replan
+from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_env
 from dcte_sb3.stages.replan.plan_check import judged
 
 if TYPE_CHECKING:  # the loop's state, which imports this part
@@ -44,54 +47,74 @@ def resolver_at(where: str) -> PretrainedResolver:
 
 
 def resolve_first(group: GroupReplanning, attempt: Attempt) -> Replan | None:
-    """The hook before an attempt trains: a pair's plan by the resolver's inference, else by
-    its fine-tuning, else ``None`` (the attempt trains as before)."""
-    where = group.settings.resolver
-    if where is None or len(attempt.area.robots) != ROBOTS or attempt.probe is None:
+    """The hook before an attempt trains: a pair's plan by the resolver's inference on the
+    attempt's area and then on each larger one the schedule would try (milliseconds each,
+    where a training takes seconds), else by its fine-tuning on the attempt's area, else
+    ``None`` (the attempt trains as before). Once per set of partners left out of the
+    confirmed paths: the same areas give the same rollouts."""
+    settings = group.settings
+    if settings.resolver is None or len(attempt.area.robots) != ROBOTS or attempt.probe is None:
         return None
-    resolver = resolver_at(where)
-    record: dict[str, Any] = {}
+    if attempt.unconfirmed in group.resolver_tried:
+        return None
+    group.resolver_tried.add(attempt.unconfirmed)
+    resolver = resolver_at(settings.resolver)
+    record: dict[str, Any] = {"areas": 0}
     attempt.record["resolver"] = record
-    try:
-        env = _canvas_env(group, attempt, resolver)
-    except ValueError as error:  # a window over the canvas, or cells the canvas cannot hold
-        record["result"] = f"not for this window: {error}"
-        return None
-    started = time.perf_counter()
     group.assists.use("resolver_pretrained_on_search_plans")
     group.assists.use("resolver_actions_checked_one_step_ahead")
-    plan = _kept(attempt, resolver_rollout(resolver.model, env), group.settings.drop_needless_waits)
+    started, previous = time.perf_counter(), None
+    for index in range(group.area_index, settings.max_areas):
+        area = attempt.area if index == group.area_index else group.area(index)
+        if area == previous:  # grown to the map's edges: no larger area follows
+            break
+        previous = area
+        try:
+            env = _canvas_env(group, area, attempt.unconfirmed, resolver)
+            # the group's own env of a larger area (the partners left out are the attempt's)
+            probe = attempt.probe if area is attempt.area else group.window_rules.env(group.problem, group.plan, area)
+        except ValueError as error:  # an area over the canvas (and every larger one), or no joint env
+            record["stopped"] = f"area {index + 1}: {error}"
+            break
+        record["areas"] += 1
+        rested = rested_on_goal(group.plan, area)
+        plan = _kept(probe, rested, resolver_rollout(resolver.model, env), settings.drop_needless_waits)
+        if plan is not None:
+            record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
+            record["result"] = f"solved by inference on area {index + 1} in {plan.steps} local steps"
+            return _replan(group, attempt, area, plan, "inference")
     record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
-    if plan is not None:
-        record["result"] = f"solved by inference in {plan.steps} local steps"
-        return _replan(group, attempt, plan, "inference")
     record["result"] = "inference found no valid joint plan"
-    if not group.settings.fine_tune_steps:
+    if not settings.fine_tune_steps:
         return None
-    return _fine_tuned(group, attempt, resolver, env, record)
+    return _fine_tuned(group, attempt, resolver, record)
 
 
-def _canvas_env(group: GroupReplanning, attempt: Attempt, resolver: PretrainedResolver) -> JointActionGridEnv:
+def _canvas_env(
+    group: GroupReplanning, area: CollisionArea, unconfirmed: tuple[int, ...], resolver: PretrainedResolver
+) -> JointActionGridEnv:
     settings = group.settings
     options = RESOLVER_ENV | {"observation_kwargs": {"size": resolver.canvas}}
-    return attempt.area_env(options, settings.confirmed_paths_as, settings.safety_margin, attempt.unconfirmed)
+    return window_env(
+        group.problem, group.plan, area, options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed
+    )
 
 
-def _kept(attempt: Attempt, rollout: GreedyRollout, drop_waits: bool) -> GreedyRollout | None:
+def _kept(
+    probe: JointActionGridEnv, rested: tuple[int, ...], rollout: GreedyRollout, drop_waits: bool
+) -> GreedyRollout | None:
     """The rollout as stage 3 judges it, if it is a valid joint plan of the group's env."""
-    if not rollout.solved or not is_valid_joint_plan(attempt.probe, [list(step) for step in rollout.positions]):
+    if not rollout.solved or not is_valid_joint_plan(probe, [list(step) for step in rollout.positions]):
         return None
-    return judged(attempt.probe, attempt.rested, drop_waits, rollout)
+    return judged(probe, rested, drop_waits, rollout)
 
 
-def _fine_tuned(
-    group: GroupReplanning, attempt: Attempt, resolver: PretrainedResolver, env: JointActionGridEnv, record: dict
-) -> Replan | None:
+def _fine_tuned(group: GroupReplanning, attempt: Attempt, resolver: PretrainedResolver, record: dict) -> Replan | None:
     """DQN from the resolver's weights on the canvas env, up to ``fine_tune_steps`` env steps
     and its first valid plan, at the agent's final exploration rate (it starts from a policy
     that nearly works) and the resolver's learning rate."""
     settings, context, agent = group.settings, group.context, group.agent
-    make_env = functools.partial(_canvas_env, group, attempt, resolver)
+    make_env = functools.partial(_canvas_env, group, attempt.area, attempt.unconfirmed, resolver)
     card = resolver.card["config"]
     make_model = functools.partial(
         model_factory(agent),
@@ -114,7 +137,9 @@ def _fine_tuned(
         tb_log_name=f"{name}_fine_tune",
         deadline=context.deadline,
         lowest_cost=attempt.lowest_cost if settings.stop_at_known_cost else None,
-        refine=lambda rollout: _kept(attempt, rollout, settings.drop_needless_waits) or replace_unsolved(rollout),
+        refine=lambda rollout: (
+            _kept(attempt.probe, attempt.rested, rollout, settings.drop_needless_waits) or replace_unsolved(rollout)
+        ),
     )
     group.env_steps += result.env_steps
     record |= {"fine_tune_steps": result.env_steps, "fine_tune_s": round(result.wall_time_s, 3)}
@@ -122,7 +147,7 @@ def _fine_tuned(
         record["result"] = "neither inference nor fine-tuning found a valid joint plan"
         return None
     record["result"] = f"solved by fine-tuning in {result.best.steps} local steps"
-    return _replan(group, attempt, result.best, "fine_tuned")
+    return _replan(group, attempt, attempt.area, result.best, "fine_tuned")
 
 
 def replace_unsolved(rollout: GreedyRollout) -> GreedyRollout:
@@ -137,8 +162,13 @@ def _warm(make_model: Any, resolver: PretrainedResolver, **kwargs: Any) -> Any:
     return model
 
 
-def _replan(group: GroupReplanning, attempt: Attempt, plan: GreedyRollout, how: str) -> Replan:
-    area = attempt.area
+def _replan(group: GroupReplanning, attempt: Attempt, area: CollisionArea, plan: GreedyRollout, how: str) -> Replan:
+    if area != attempt.area:
+        attempt.record["resolver"]["area"] = {
+            "rows": list(area.rows),
+            "cols": list(area.cols),
+            "t": [area.t_start, area.t_end],
+        }
     attempt.record["cost"] = plan.cost
     group.details["solved_by"] = how
     segments = tuple(tuple(area.to_global(cell) for cell in plan.path(k)) for k in range(len(area.robots)))
