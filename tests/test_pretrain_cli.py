@@ -7,16 +7,22 @@ import zipfile
 
 import numpy as np
 import pytest
+from stage3_cases import corridor, resting_and_passing
 
+from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.rl.resolver import (
+    RESOLVER_ENV,
     SHIPPED,
     ResolverArtefactError,
     config_digest,
     load_resolver,
     new_resolver,
+    resolver_rollout,
     save_resolver,
     stand_in_window,
 )
+from dcte_sb3.search.joint_rules import is_valid_joint_plan
+from dcte_sb3.stages.replan import collision_area, conflict_partners, window_env
 
 TINY = [
     "windows=12", "eval_windows=3", "dagger_rounds=1", "settings.gradient_steps=20", "settings.batch_size=16",
@@ -109,8 +115,19 @@ def test_an_artefact_of_another_format_or_a_broken_file_is_refused(tmp_path):
         load_resolver(tmp_path / "other.zip")
 
 
-@pytest.mark.skipif(not SHIPPED.is_file(), reason="no shipped resolver in this tree")
 def test_the_shipped_resolver_loads_from_the_package():
     resolver = load_resolver()
+    assert SHIPPED.is_file() and SHIPPED.stat().st_size < 5_000_000
     assert resolver.card["digest"] == config_digest(resolver.card["config"])
-    assert SHIPPED.stat().st_size < 5_000_000
+    assert resolver.card["command"].startswith("dcte-pretrain")
+
+
+@pytest.mark.parametrize("case", [corridor, resting_and_passing], ids=["corridor pass by a siding", "a resting robot"])
+def test_the_shipped_resolver_solves_the_unit_windows_without_training(case):
+    # the windows of stage 3's first area (margin 2) in tests/stage3_cases.py
+    problem, plan = case()
+    conflicts = detect_conflicts(plan)
+    area = collision_area(problem, plan, (0, 1), conflicts, margin=2, max_conflict_steps=4)
+    env = window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=conflict_partners((0, 1), conflicts))
+    rollout = resolver_rollout(load_resolver().model, env)
+    assert rollout.solved and is_valid_joint_plan(env, [list(step) for step in rollout.positions])

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import platform
+import subprocess
 import sys
 import typing
 from pathlib import Path
@@ -106,6 +107,7 @@ def pretrain(cfg: DictConfig, run_dir: Path) -> Path:
     card = {
         "config": training.as_config(),
         "package": __version__,
+        "commit": _commit(),
         "command": "dcte-pretrain " + " ".join(HydraConfig.get().overrides.task),
         "threads": threads,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
@@ -121,6 +123,16 @@ def pretrain(cfg: DictConfig, run_dir: Path) -> Path:
         f"{last['eval/solved']:.0%} of fresh ones; {saved}" + (f" and {output}" if output else "")
     )
     return saved
+
+
+def _commit() -> str | None:
+    """The source tree's commit, where it is a git checkout (``None`` elsewhere)."""
+    try:
+        command = ["git", "rev-parse", "--short", "HEAD"]
+        done = subprocess.run(command, cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return done.stdout.strip() or None
 
 
 @hydra.main(config_path=str(CONF_DIR), config_name="pretrain", version_base=None)
