@@ -6,6 +6,12 @@ written to stderr until its first job starts, and on such an exit prints :func:`
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from dcte_sb3.cli.status import EXIT_BAD_INPUT
+
 
 class StartupStderr:
     """stderr that holds what is written until the first job starts; then everything held is
@@ -61,3 +67,22 @@ def one_line(hydra_message: str) -> str:
     for part in parts:
         text += part if not text else (" " if text.endswith((".", ":")) else "; ") + part
     return text or "invalid configuration"
+
+
+@contextmanager
+def one_line_config_errors(command: str, app_started: Callable[[], bool]) -> Iterator[None]:
+    """Around a Hydra app's start: stderr held until the app releases it (``StartupStderr``), and
+    Hydra's own config error (it exits 1 before the app runs) said as one line and exit status 2."""
+    stderr = sys.stderr
+    startup = StartupStderr(stderr)
+    sys.stderr = startup
+    try:
+        yield
+    except SystemExit as stop:
+        if stop.code not in (0, None, EXIT_BAD_INPUT) and not app_started():
+            print(f"{command}: {one_line(startup.take())}", file=stderr)
+            sys.exit(EXIT_BAD_INPUT)
+        raise
+    finally:
+        startup.release()
+        sys.stderr = stderr

@@ -30,7 +30,7 @@ from stable_baselines3.common.logger import configure
 from tqdm.auto import tqdm
 
 from dcte_sb3 import __version__
-from dcte_sb3.cli.config_errors import StartupStderr, one_line
+from dcte_sb3.cli.config_errors import StartupStderr, one_line_config_errors
 from dcte_sb3.cli.status import EXIT_BAD_INPUT, EXIT_SUCCESS, quiet_on_broken_pipe
 from dcte_sb3.config import CONF_DIR
 from dcte_sb3.pretrain.training import ResolverTraining, total_progress, train_resolver
@@ -149,20 +149,8 @@ def _app(cfg: DictConfig) -> None:
 
 @quiet_on_broken_pipe
 def main() -> None:
-    stderr = sys.stderr
-    startup = StartupStderr(stderr)
-    sys.stderr = startup
-    try:
+    with one_line_config_errors("dcte-pretrain", lambda: bool(_started)):
         _app()
-    except SystemExit as stop:
-        if stop.code not in (0, None, EXIT_BAD_INPUT) and not _started:
-            # Hydra's own config errors (a bad override) exit 1 before the app runs
-            print(f"dcte-pretrain: {one_line(startup.take())}", file=stderr)
-            sys.exit(EXIT_BAD_INPUT)
-        raise
-    finally:
-        startup.release()
-        sys.stderr = stderr
     sys.exit(EXIT_SUCCESS)
 
 

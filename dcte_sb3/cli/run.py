@@ -33,7 +33,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from dcte_sb3.baselines.cbs import conflict_based_search
-from dcte_sb3.cli.config_errors import StartupStderr, one_line
+from dcte_sb3.cli.config_errors import StartupStderr, one_line_config_errors
 from dcte_sb3.cli.status import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -358,23 +358,13 @@ def _app(cfg: DictConfig) -> None:
 
 @quiet_on_broken_pipe
 def main() -> None:
-    stderr = sys.stderr
-    startup = StartupStderr(stderr)
-    sys.stderr = startup
     try:
-        _app()
-    except KeyboardInterrupt:
-        sys.exit(EXIT_INTERRUPTED)
-    except SystemExit as stop:
         # Hydra exits with 1 after printing a config error (unknown group option, bad
         # override) before any job ran: that is bad input.
-        if stop.code not in (0, None) and not exit_codes:
-            print(f"dcte-run: {one_line(startup.take())}", file=stderr)
-            sys.exit(EXIT_BAD_INPUT)
-        raise
-    finally:
-        startup.release()
-        sys.stderr = stderr
+        with one_line_config_errors("dcte-run", lambda: bool(exit_codes)):
+            _app()
+    except KeyboardInterrupt:
+        sys.exit(EXIT_INTERRUPTED)
     sys.exit(max(exit_codes, default=EXIT_SUCCESS))
 
 
