@@ -121,7 +121,7 @@ def test_a_training_without_any_solved_rollout_gives_up_at_give_up_after(paper3)
         )
 
 
-@pytest.mark.slow
+@pytest.mark.heavy  # 2 to 3 minutes on 2 cores: out of make test, run with pytest -m heavy
 def test_the_paper_preset_solves_paper3_at_a_seed_whose_robots_all_learn(paper3):
     """The paper's own recipe end to end (``agent=paper``, the default pipeline), at seed 1: its
     three stage-1 trainings reach their first solved rollout within 2,000 of their 16,000 steps
