@@ -159,4 +159,5 @@ def test_cbs_never_searches_past_the_runs_time_limit(own_limit):
     stages = []
     with pytest.raises(TimeLimitReached, match="time_limit_s=0.3 reached in cbs"):
         CBSPipeline(time_limit_s=own_limit).plan(problem, range(3), None, context, stages, [], "stage1")
-    assert stages[0].details["timed_out"] and stages[0].wall_time_s < 0.6
+    # well short of CBS's own 30 s; the margin is for a loaded machine (0.61 s seen in CI)
+    assert stages[0].details["timed_out"] and stages[0].wall_time_s < 2.0

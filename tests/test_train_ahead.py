@@ -107,6 +107,23 @@ def test_a_fork_ended_while_it_asks_for_a_spare_worker_leaves_the_count_free():
     assert spare.value == 1
 
 
+def test_a_fork_cancelled_as_soon_as_it_is_made_is_ended():
+    # The fork inherits this process's SIGTERM handler until it installs its own; here one that
+    # ends nothing, as a run's or Ray's need not. A cancel in that gap was lost, and the trainer
+    # waited for the fork's whole training (60 s in CI).
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
+    try:
+        for _ in range(5):
+            try:
+                fork = fork_ahead()
+            except PresumedFailed:
+                time.sleep(5)
+                os._exit(0)
+            assert fork.cancel() < 3
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_the_workers_a_batch_leaves_idle_are_spare():
     def takes(_):
         taken = [take_spare_worker() for _ in range(3)]

@@ -97,19 +97,25 @@ def fork_ahead() -> Fork | None:
         reader, writer = os.pipe()
     except OSError:
         return None
+    # The fork starts with SIGTERM held back until its own handler is in place: a cancel that
+    # came sooner would meet the handler it inherited (the run's, or none that ends it) and be lost.
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
     try:
         pid = os.fork()
     except OSError:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(reader)
         os.close(writer)
         return None
     if pid:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(writer)
         fork = Fork(pid, reader)
         _live.add(fork)
         return fork
     os.close(reader)
     _become_fork(writer, parent)
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     raise PresumedFailed
 
 
