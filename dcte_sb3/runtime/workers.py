@@ -69,16 +69,14 @@ def _locked(spare: Synchronized) -> Iterator[None]:
     """The spare count's lock, with SIGTERM held back while it is held. The lock is a semaphore
     that the run's processes share, and a fork trained ahead ends at SIGTERM with ``os._exit``:
     ended inside, it would leave the lock taken for good, and its trainer waiting for it."""
-    if not hasattr(signal, "pthread_sigmask"):
-        with spare.get_lock():
-            yield
-        return
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    held = hasattr(signal, "pthread_sigmask")  # not on Windows, where no fork trains ahead
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM}) if held else None
     try:
         with spare.get_lock():
             yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 def spare_workers_tracked() -> bool:
