@@ -80,3 +80,18 @@ def joint(*paths):
 
 def replan_area(problem, plan):
     return collision_area(problem, plan, (0, 1), detect_conflicts(plan), margin=2)
+
+
+# The corridor with one siding, (0, 3), and robot 3 parked in it for good. Robot 1 rests on its
+# goal (1, 3) under the siding and robot 2 runs the corridor west to east through it: with robot
+# 3's path confirmed the pair's window holds no joint plan (no siding to step into); without it,
+# robot 1 steps up and back while robot 2 passes.
+BLOCKED_ROWS = ["@@@.@@@", ".......", "@@@@@@@"]
+BLOCKED = np.array([[cell == "@" for cell in row] for row in BLOCKED_ROWS])
+IN_THE_SIDING = ((0, 3),)
+
+
+def blocked_siding():
+    plan = Plan((PARKED, EAST, IN_THE_SIDING))
+    starts, goals = (PARKED[0], EAST[0], IN_THE_SIDING[0]), (PARKED[-1], EAST[-1], IN_THE_SIDING[-1])
+    return PlanningProblem(BLOCKED, starts, goals), plan

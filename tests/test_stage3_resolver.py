@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from stage3_cases import agent, corridor
+from stage3_cases import agent, blocked_siding, corridor, learns_nothing
 
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.plans.splice import splice_paths
@@ -21,32 +21,34 @@ NETWORK = {"size": 11, "channels": [4, 8], "net_arch": [32]}
 CARD = {"config": {"network": NETWORK, "learning_rate": 1e-3, "gamma": 0.9}}
 
 
-def _corridor_window_env(margin=2):
-    problem, plan = corridor()
+def _corridor_window_env(margin=2, case=corridor, released=()):
+    problem, plan = case()
     conflicts = detect_conflicts(plan)
     area = collision_area(problem, plan, (0, 1), conflicts, margin=margin, max_conflict_steps=4)
-    return window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=conflict_partners((0, 1), conflicts))
+    unconfirmed = (*conflict_partners((0, 1), conflicts), *released)
+    return window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=unconfirmed)
 
 
-def _resolver(tmp_path, taught: bool, margin=2):
+def _resolver(tmp_path, taught: bool, margin=2, case=corridor, released=()):
     """An artefact of a small resolver: taught the plan of the corridor window of ``margin``
-    (it solves it), or untrained."""
+    (of ``case``, with the robots ``released`` left out of the confirmed paths; it solves it),
+    or untrained."""
     model = new_resolver(NETWORK, 1e-3, 0.9, seed=0)
     if taught:
-        env = _corridor_window_env(margin)
+        env = _corridor_window_env(margin, case, released)
         teacher = fewest_steps_plan(env)
         demonstrations = Demonstrations.empty()
         env.reset(seed=0)
         demonstrations.add_rollout(env, teacher)
         settings = PretrainSettings(gradient_steps=300, batch_size=16, target_update_interval=100)
         pretrain_steps(model, demonstrations, settings, np.random.default_rng(0))
-    return save_resolver(model, CARD, tmp_path / (f"taught{margin}.zip" if taught else "untrained.zip"))
+    return save_resolver(model, CARD, tmp_path / (f"taught{margin}{case.__name__}.zip" if taught else "untrained.zip"))
 
 
-def _replan(resolver, **knobs):
-    problem, plan = corridor()
+def _replan(resolver, case=corridor, trainer=None, **knobs):
+    problem, plan = case()
     conflicts = detect_conflicts(plan)
-    context = RunContext(agent=agent(), seed=0)
+    context = RunContext(agent=agent(), seed=0, trainer=trainer)
     replan = replan_jointly(problem, plan, (0, 1), conflicts, context, resolver=str(resolver), **knobs)
     return problem, plan, replan
 
@@ -118,3 +120,38 @@ def test_inference_goes_on_to_the_larger_areas_before_anything_trains(tmp_path, 
     )
     assert replan.area.cols == (0, 7) and attempt["resolver"]["area"]["cols"] == [0, 7]
     assert _spliced_is_valid(problem, plan, replan)
+
+
+def test_a_pair_planned_only_without_a_confirmed_robot_releases_that_robot(tmp_path):
+    # robot 3 is parked in the only siding: no joint plan with its path confirmed (the search
+    # says so), the resolver's with it left out; it is released, and its conflict is the next round's
+    with_robot_3 = _corridor_window_env(case=blocked_siding)
+    assert fewest_steps_plan(with_robot_3) is None
+    resolver = _resolver(tmp_path, taught=True, case=blocked_siding, released=(2,))
+    problem, plan, replan = _replan(resolver, case=blocked_siding, release_blockers=True, search_areas=False,
+                                    **_SEARCH_PARTS_OFF)  # fmt: skip
+    details = replan.report.details
+    (attempt,) = details["attempts"]
+    assert details["solved_by"] == "inference" and replan.report.env_steps == 0
+    assert details["released"] == 3 and details["unconfirmed"] == [3]
+    assert attempt["resolver"]["released"] == 3 and attempt["resolver"]["release_rollouts"] >= 1
+    assert "with robot 3 released" in attempt["resolver"]["result"]
+    assert details["assists"]["robot_released_by_resolver"]["uses"] == 1
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    assert {robot for conflict in detect_conflicts(spliced) for robot in conflict.robots} == {0, 2}
+
+
+def test_without_release_the_blocked_pair_goes_on_to_training(tmp_path):
+    resolver = _resolver(tmp_path, taught=True, case=blocked_siding, released=(2,))
+    trainings = []
+    _, _, replan = _replan(resolver, case=blocked_siding, trainer=learns_nothing(envs=trainings), search_areas=False,
+                           max_areas=1, max_attempts=1, **_SEARCH_PARTS_OFF)  # fmt: skip
+    details = replan.report.details
+    assert "released" not in details and trainings and not replan.report.success
+    assert details["attempts"][0]["resolver"]["result"] == "inference found no valid joint plan"
+
+
+def test_release_needs_a_resolver():
+    with pytest.raises(ValueError, match="release_blockers needs a resolver"):
+        JointReplanSettings(release_blockers=True)

@@ -50,6 +50,9 @@ OFFLINE_TEACHER: dict[str, str] = {
     "resolver_pretrained_on_search_plans": (
         "a joint resolver pretrained offline on an exhaustive search's plans of generated windows plans first"
     ),
+    "robot_released_by_resolver": (
+        "where the resolver plans a pair only with a confirmed robot left out, that robot is released to the next round"
+    ),
 }
 PLAN_CHECK: dict[str, str] = {
     "waits_dropped_by_plan_check": "waits and loops dropped from the learned plan where a validity check allows",

@@ -13,6 +13,7 @@ defaults:
   - parts/rests: "on"
   - parts/search_steering: "on"
   - parts/resolver: "off"
+  - parts/release: "off"
   - _self_
 
 _target_: dcte_sb3.stages.replan.replan_jointly

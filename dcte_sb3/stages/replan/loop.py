@@ -316,6 +316,8 @@ def stage3_assists(agent: Any, **knobs: Any) -> tuple[str, ...]:
         names += [name for name, on in switched if on]
     if knob["resolver"] is not None:
         names += ["resolver_pretrained_on_search_plans", "resolver_actions_checked_one_step_ahead"]
+        if knob["release_blockers"]:
+            names.append("robot_released_by_resolver")
     if knob["drop_needless_waits"]:
         names.append("waits_dropped_by_plan_check")
     return tuple(names)

@@ -147,6 +147,12 @@ class JointReplanSettings:
     fine_tune_steps: int = 0
     """Where the resolver's rollout fails: env steps of DQN from its weights on the area, up to
     its first valid plan, before the attempt trains from scratch (0: none)."""
+    release_blockers: bool = False
+    """Where the resolver's rollout fails on every area, roll it out again with each robot whose
+    confirmed path passes through the area left out of the reservations, one at a time; on the
+    first area where one gives a valid plan, keep the cheapest and release that robot (the
+    group's ``released``): its conflict with the group's plan goes to the next round. No search
+    (``robot_released_by_resolver``)."""
     env: Mapping[str, Any] | None = None
     """Joint-env options over the agent's ``env`` and ``joint_env`` sections."""
     model: Mapping[str, Any] | None = None
@@ -202,6 +208,8 @@ class JointReplanSettings:
             raise ValueError(
                 f"fine_tune_steps must be at least 0, and 0 without a resolver, got {self.fine_tune_steps}"
             )
+        if self.release_blockers and self.resolver is None:
+            raise ValueError("release_blockers needs a resolver (resolver=shipped or a path)")
         for name, value, least in at_least:
             if value is not None and value < least:
                 raise ValueError(f"{name} must be at least {least} or null, got {value}")

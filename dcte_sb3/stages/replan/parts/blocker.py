@@ -32,11 +32,7 @@ def blocking_robot(
     that are in the area's cells at some step of its window (or rest there after their paths
     end) are tried."""
     best: tuple[tuple[int, int, int], int] | None = None
-    for robot in range(plan.n_robots):
-        if robot in area.robots or robot in partners:
-            continue
-        if not any(area.contains(plan.position(robot, t)) for t in range(area.t_start, max(area.robot_ends) + 1)):
-            continue
+    for robot in robots_in_area(plan, area, partners):
         make_env = functools.partial(
             window_env, problem, plan, area, options, confirmed_paths_as, safety_margin, (*partners, robot)
         )
@@ -48,6 +44,20 @@ def blocking_robot(
         if best is None or key < best[0]:
             best = key, robot
     return None if best is None else (best[1], best[0][0])
+
+
+def robots_in_area(plan: Plan, area: CollisionArea, left_out: Sequence[int]) -> list[int]:
+    """The robots whose confirmed paths may block ``area``: those, besides its own and
+    ``left_out``, in its cells at some step of its window (or resting there after their paths
+    end), by number."""
+    steps = range(area.t_start, max(area.robot_ends) + 1)
+    return [
+        robot
+        for robot in range(plan.n_robots)
+        if robot not in area.robots
+        and robot not in left_out
+        and any(area.contains(plan.position(robot, t)) for t in steps)
+    ]
 
 
 def unconfirm(details: dict[str, Any], partners: tuple[int, ...], blocker: int) -> tuple[int, ...]:

@@ -1,7 +1,8 @@
 """The pretrained joint resolver first (``resolver``; the ``resolver_pretrained_on_search_plans``
-assist): its greedy rollout in a pair's area and in each larger area the schedule would try, and
-where all fail, a short fine-tuning of its weights on the area (``fine_tune_steps``), before the
-attempt trains from scratch.
+assist): its greedy rollout in a pair's area and in each larger area the schedule would try;
+where all fail, the same with one confirmed robot released (``release_blockers``,
+:mod:`.release`); then a short fine-tuning of its weights on the area (``fine_tune_steps``),
+before the attempt trains from scratch.
 
 The resolver (:mod:`dcte_sb3.pretrain`) learned offline from the exact search's plans of
 windows on generated maps; at solve time nothing searches. Its rollout runs in the area's env on
@@ -17,8 +18,10 @@ what it came to (and on which larger area) and in how many milliseconds; the gro
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,6 +33,7 @@ from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.search.joint_rules import is_valid_joint_plan
 from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_env
+from dcte_sb3.stages.replan.parts.release import PlanWithout, released_blocker
 from dcte_sb3.stages.replan.plan_check import judged
 
 if TYPE_CHECKING:  # the loop's state, which imports this part
@@ -63,31 +67,90 @@ def resolve_first(group: GroupReplanning, attempt: Attempt) -> Replan | None:
     attempt.record["resolver"] = record
     group.assists.use("resolver_pretrained_on_search_plans")
     group.assists.use("resolver_actions_checked_one_step_ahead")
-    started, previous = time.perf_counter(), None
-    for index in range(group.area_index, settings.max_areas):
-        area = attempt.area if index == group.area_index else group.area(index)
-        if area == previous:  # grown to the map's edges: no larger area follows
-            break
-        previous = area
+    started, built = time.perf_counter(), []
+    plan_without = functools.partial(_inferred, group, attempt, resolver)
+    for index, area in _schedule_areas(group, attempt):
         try:
-            env = _canvas_env(group, area, attempt.unconfirmed, resolver)
-            # the group's own env of a larger area (the partners left out are the attempt's)
-            probe = attempt.probe if area is attempt.area else group.window_rules.env(group.problem, group.plan, area)
+            plan = plan_without(area, attempt.unconfirmed)
         except ValueError as error:  # an area over the canvas (and every larger one), or no joint env
             record["stopped"] = f"area {index + 1}: {error}"
             break
         record["areas"] += 1
-        rested = rested_on_goal(group.plan, area)
-        plan = _kept(probe, rested, resolver_rollout(resolver.model, env), settings.drop_needless_waits)
+        built.append((index, area))
         if plan is not None:
             record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
             record["result"] = f"solved by inference on area {index + 1} in {plan.steps} local steps"
             return _replan(group, attempt, area, plan, "inference")
     record["inference_ms"] = round(1000 * (time.perf_counter() - started), 2)
     record["result"] = "inference found no valid joint plan"
+    if settings.release_blockers:
+        replan = _release(group, attempt, built, plan_without)
+        if replan is not None:
+            return replan
     if not settings.fine_tune_steps:
         return None
     return _fine_tuned(group, attempt, resolver, record)
+
+
+def _schedule_areas(group: GroupReplanning, attempt: Attempt) -> Iterator[tuple[int, CollisionArea]]:
+    """The attempt's area and each larger one the schedule would try after it, with their
+    indices, up to the first that is no larger (grown to the map's edges)."""
+    previous = None
+    for index in range(group.area_index, group.settings.max_areas):
+        area = attempt.area if index == group.area_index else group.area(index)
+        if area == previous:
+            return
+        previous = area
+        yield index, area
+
+
+def _inferred(
+    group: GroupReplanning,
+    attempt: Attempt,
+    resolver: PretrainedResolver,
+    area: CollisionArea,
+    unconfirmed: tuple[int, ...],
+) -> GreedyRollout | None:
+    """The resolver's rollout of ``area`` with ``unconfirmed`` left out of the confirmed paths,
+    as kept: valid in the group's own env of that area, judged. ``ValueError``: no joint env."""
+    env = _canvas_env(group, area, unconfirmed, resolver)
+    if area is attempt.area and unconfirmed == attempt.unconfirmed:
+        probe = attempt.probe
+    else:
+        probe = dataclasses.replace(group.window_rules, unconfirmed=unconfirmed).env(group.problem, group.plan, area)
+    rested = rested_on_goal(group.plan, area)
+    return _kept(probe, rested, resolver_rollout(resolver.model, env), group.settings.drop_needless_waits)
+
+
+def _release(
+    group: GroupReplanning, attempt: Attempt, areas: list[tuple[int, CollisionArea]], plan_without: PlanWithout
+) -> Replan | None:
+    """The pair's plan with one robot released from the confirmed paths (:mod:`.release`),
+    recorded in the attempt's ``resolver`` and the group's ``released``; else ``None``."""
+    record, started = attempt.record["resolver"], time.perf_counter()
+    group.assists.use("robot_released_by_resolver")
+    rollouts = 0
+
+    def counted(area: CollisionArea, unconfirmed: tuple[int, ...]) -> GreedyRollout | None:
+        nonlocal rollouts
+        rollouts += 1
+        return plan_without(area, unconfirmed)
+
+    released = released_blocker(group.plan, areas, attempt.unconfirmed, counted)
+    record["release_ms"] = round(1000 * (time.perf_counter() - started), 2)
+    record["release_rollouts"] = rollouts
+    if released is None:
+        record["result"] = "inference found no valid joint plan, nor with any one robot released"
+        return None
+    group.partners = (*group.partners, released.robot)
+    group.details["released"] = released.robot + 1
+    group.details["unconfirmed"] = [robot + 1 for robot in group.partners]
+    record["released"] = released.robot + 1
+    record["result"] = (
+        f"solved by inference on area {released.area_index + 1} in {released.plan.steps} local steps"
+        f" with robot {released.robot + 1} released"
+    )
+    return _replan(group, attempt, released.area, released.plan, "inference")
 
 
 def _canvas_env(
