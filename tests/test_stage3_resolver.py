@@ -135,6 +135,7 @@ def test_a_pair_planned_only_without_a_confirmed_robot_releases_that_robot(tmp_p
     assert details["solved_by"] == "inference" and replan.report.env_steps == 0
     assert details["released"] == 3 and details["unconfirmed"] == [3]
     assert attempt["resolver"]["released"] == 3 and attempt["resolver"]["release_rollouts"] >= 1
+    assert attempt["resolver"]["released_resting"] is True  # parked in the siding from the start
     assert "with robot 3 released" in attempt["resolver"]["result"]
     assert details["assists"]["robot_released_by_resolver"]["uses"] == 1
     area = replan.area

@@ -146,6 +146,8 @@ def _release(
     group.details["released"] = released.robot + 1
     group.details["unconfirmed"] = [robot + 1 for robot in group.partners]
     record["released"] = released.robot + 1
+    # what kind of path blocks: one resting on its goal when the window starts, or one passing
+    record["released_resting"] = bool(group.plan.costs[released.robot] <= released.area.t_start)
     record["result"] = (
         f"solved by inference on area {released.area_index + 1} in {released.plan.steps} local steps"
         f" with robot {released.robot + 1} released"
