@@ -59,7 +59,13 @@ class GreedyRollout:
         return [step[robot] for step in self.positions]
 
 
-def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv, options: dict | None = None) -> GreedyRollout:
+def greedy_rollout(
+    model: BaseAlgorithm,
+    env: GridWorldEnv,
+    options: dict | None = None,
+    act: Callable[[Any], int] | None = None,
+    stop_at_collision: bool = False,
+) -> GreedyRollout:
     """Run one episode of ``model``'s greedy policy in ``env`` (reset with seed 0 and ``options``).
 
     When the observation is a ``Discrete`` index (the ``cell`` observation), the greedy action of
@@ -67,16 +73,20 @@ def greedy_rollout(model: BaseAlgorithm, env: GridWorldEnv, options: dict | None
     per step: a deterministic policy's action depends on the observation alone, so the actions
     are the same, and a rollout of up to 2 x the shortest distance + 10 steps, every
     ``check_freq`` steps of a training, costs a few batched passes.
+
+    :param act: the action for an observation, where it is not the plain greedy one (the
+        resolver's, among the safe joint actions).
+    :param stop_at_collision: end the episode at its first collision (it is unsolved then).
     """
     obs, info = env.reset(seed=0, options=options)
-    act = _greedy_policy(model, env.observation_space)
+    act = act or _greedy_policy(model, env.observation_space)
     positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
     collided = False
     while True:
         obs, _, terminated, truncated, info = env.step(act(obs))
         positions.append([tuple(map(int, cell)) for cell in info["positions"]])
         collided |= bool(np.any(info["collided"]))
-        if terminated or truncated:
+        if terminated or truncated or (collided and stop_at_collision):
             return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
 
 

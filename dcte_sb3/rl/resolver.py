@@ -26,7 +26,7 @@ import numpy as np
 import torch as th
 
 from dcte_sb3.envs import JointActionGridEnv
-from dcte_sb3.rl.callbacks import GreedyRollout
+from dcte_sb3.rl.callbacks import GreedyRollout, greedy_rollout
 from dcte_sb3.rl.canvas import CanvasCNN
 from dcte_sb3.rl.per_dqn import PERDQN
 from dcte_sb3.search.joint_rules import safe_actions
@@ -143,16 +143,7 @@ def resolver_rollout(model: PERDQN, env: JointActionGridEnv, masked: bool = True
     ``masked``, among the joint actions that collide with nothing in the next step
     (:func:`~dcte_sb3.search.joint_rules.safe_actions`), so that the rollout fails by running
     out of steps, or where no joint action is safe. It ends at its first collision."""
-    obs, info = env.reset(seed=0)
-    choose = greedy_action(model, env, masked)
-    positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
-    collided = False
-    while True:
-        obs, _, terminated, truncated, info = env.step(choose(obs))
-        positions.append([tuple(map(int, cell)) for cell in info["positions"]])
-        collided |= bool(np.any(info["collided"]))
-        if terminated or truncated or collided:  # a collision leaves it unsolved: no need to go on
-            return GreedyRollout(positions=positions, success=bool(info["is_success"]), collided=collided)
+    return greedy_rollout(model, env, act=greedy_action(model, env, masked), stop_at_collision=True)
 
 
 def greedy_action(model: PERDQN, env: JointActionGridEnv, masked: bool) -> Callable[[np.ndarray], int]:
