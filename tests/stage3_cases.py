@@ -95,3 +95,15 @@ def blocked_siding():
     plan = Plan((PARKED, EAST, IN_THE_SIDING))
     starts, goals = (PARKED[0], EAST[0], IN_THE_SIDING[0]), (PARKED[-1], EAST[-1], IN_THE_SIDING[-1])
     return PlanningProblem(BLOCKED, starts, goals), plan
+
+
+# The corridor with robot 3 crossing it later, through (1, 5) at t = 5, where robot 2 runs into
+# it: robot 3 is the pair's conflict partner. A joint plan holds to its path (robot 2 follows it
+# through (1, 5) a step later) as well as one that leaves it out.
+CROSSING_LATE = ((0, 5),) * 5 + ((1, 5), (2, 5))
+
+
+def corridor_crossed_late():
+    plan = Plan((PARKED, EAST, CROSSING_LATE))
+    starts, goals = (PARKED[0], EAST[0], CROSSING_LATE[0]), (PARKED[-1], EAST[-1], CROSSING_LATE[-1])
+    return PlanningProblem(GRID, starts, goals), plan

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from stage3_cases import agent, blocked_siding, corridor, learns_nothing
+from stage3_cases import agent, blocked_siding, corridor, corridor_crossed_late, learns_nothing
 
 from dcte_sb3.plans.conflicts import detect_conflicts
 from dcte_sb3.plans.splice import splice_paths
@@ -21,28 +21,29 @@ NETWORK = {"size": 11, "channels": [4, 8], "net_arch": [32]}
 CARD = {"config": {"network": NETWORK, "learning_rate": 1e-3, "gamma": 0.9}}
 
 
-def _corridor_window_env(margin=2, case=corridor, released=()):
+def _corridor_window_env(margin=2, case=corridor, released=(), held=False):
     problem, plan = case()
     conflicts = detect_conflicts(plan)
     area = collision_area(problem, plan, (0, 1), conflicts, margin=margin, max_conflict_steps=4)
-    unconfirmed = (*conflict_partners((0, 1), conflicts), *released)
+    unconfirmed = () if held else (*conflict_partners((0, 1), conflicts), *released)
     return window_env(problem, plan, area, RESOLVER_ENV, unconfirmed=unconfirmed)
 
 
-def _resolver(tmp_path, taught: bool, margin=2, case=corridor, released=()):
+def _resolver(tmp_path, taught: bool, margin=2, case=corridor, released=(), held=False):
     """An artefact of a small resolver: taught the plan of the corridor window of ``margin``
-    (of ``case``, with the robots ``released`` left out of the confirmed paths; it solves it),
-    or untrained."""
+    (of ``case``, with the robots ``released`` left out of the confirmed paths, or every
+    partner ``held`` to its path; it solves it), or untrained."""
     model = new_resolver(NETWORK, 1e-3, 0.9, seed=0)
     if taught:
-        env = _corridor_window_env(margin, case, released)
+        env = _corridor_window_env(margin, case, released, held)
         teacher = fewest_steps_plan(env)
         demonstrations = Demonstrations.empty()
         env.reset(seed=0)
         demonstrations.add_rollout(env, teacher)
         settings = PretrainSettings(gradient_steps=300, batch_size=16, target_update_interval=100)
         pretrain_steps(model, demonstrations, settings, np.random.default_rng(0))
-    return save_resolver(model, CARD, tmp_path / (f"taught{margin}{case.__name__}.zip" if taught else "untrained.zip"))
+    name = f"taught{margin}{case.__name__}{released}{held}.zip" if taught else "untrained.zip"
+    return save_resolver(model, CARD, tmp_path / name)
 
 
 def _replan(resolver, case=corridor, trainer=None, **knobs):
@@ -156,3 +157,23 @@ def test_without_release_the_blocked_pair_goes_on_to_training(tmp_path):
 def test_release_needs_a_resolver():
     with pytest.raises(ValueError, match="release_blockers needs a resolver"):
         JointReplanSettings(release_blockers=True)
+
+
+def test_the_resolver_holds_an_idle_partner_to_its_path_first(tmp_path):
+    # robot 3 runs into robot 2 and no other group replans it: the pair's plan keeps clear of it
+    resolver = _resolver(tmp_path, taught=True, case=corridor_crossed_late, held=True)
+    problem, plan, replan = _replan(resolver, case=corridor_crossed_late, replanned=(),
+                                    resolver_holds_idle_partners=True, search_areas=False,
+                                    **_SEARCH_PARTS_OFF)  # fmt: skip
+    details = replan.report.details
+    (attempt,) = details["attempts"]
+    assert details["unconfirmed"] == [3] and attempt["resolver"]["held_partners"] == [3]
+    assert details["solved_by"] == "inference" and _spliced_is_valid(problem, plan, replan)
+
+
+def test_a_partner_another_group_replans_is_not_held(tmp_path):
+    resolver = _resolver(tmp_path, taught=True, case=corridor_crossed_late, held=True)
+    _, _, replan = _replan(resolver, case=corridor_crossed_late, replanned=(2,), trainer=learns_nothing(),
+                           resolver_holds_idle_partners=True, search_areas=False, max_areas=1, max_attempts=1,
+                           **_SEARCH_PARTS_OFF)  # fmt: skip
+    assert all("held_partners" not in attempt.get("resolver", {}) for attempt in replan.report.details["attempts"])

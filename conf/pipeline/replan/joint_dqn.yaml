@@ -14,6 +14,7 @@ defaults:
   - parts/search_steering: "on"
   - parts/resolver: "off"
   - parts/release: "off"
+  - parts/resolver_idle_partners: "off"
   - _self_
 
 _target_: dcte_sb3.stages.replan.replan_jointly

@@ -147,6 +147,8 @@ class GroupReplanning:
     areas: list[CollisionArea] = field(default_factory=list)
     # the sets of partners left out that the resolver has tried its areas with (resolver part)
     resolver_tried: set[tuple[int, ...]] = field(default_factory=set)
+    # the partners no other group replans this round, held first by the resolver's rollouts
+    resolver_idle: tuple[int, ...] = ()
 
     @classmethod
     def start(
@@ -180,6 +182,10 @@ class GroupReplanning:
         idle: tuple[int, ...] = ()
         if settings.confirm_idle_partners and settings.search_areas and replanned is not None:
             idle = tuple(robot for robot in partners if robot not in set(replanned))
+        # the same partners, for the resolver's rollouts to hold to first (no search needed)
+        resolver_idle: tuple[int, ...] = ()
+        if settings.resolver_holds_idle_partners and replanned is not None:
+            resolver_idle = tuple(robot for robot in partners if robot not in set(replanned))
         blocker_sought = not (settings.unconfirm_blocker and settings.search_areas)
         return cls(
             problem, plan, tuple(cluster), tuple(conflicts), context, round_name, settings, assists, details,
@@ -189,6 +195,7 @@ class GroupReplanning:
             reroute_tried=not (settings.reroute_around_rest and settings.search_areas),
             blocker_sought=blocker_sought,
             seek_blocker_first=not blocker_sought and settings.blocker_above_steps is not None,
+            resolver_idle=resolver_idle,
         )  # fmt: skip
 
     def next_attempt(self) -> bool:

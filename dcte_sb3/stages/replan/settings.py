@@ -147,6 +147,11 @@ class JointReplanSettings:
     fine_tune_steps: int = 0
     """Where the resolver's rollout fails: env steps of DQN from its weights on the area, up to
     its first valid plan, before the attempt trains from scratch (0: none)."""
+    resolver_holds_idle_partners: bool = False
+    """On each area, the resolver's rollout first holds the group to the current paths of its
+    conflict partners that no other group replans this round (those of the round's earlier
+    batches among them, ``groups_per_batch``); where that gives no valid plan, they are left out
+    as before. The attempt record's ``held_partners``. No search."""
     release_blockers: bool = False
     """Where the resolver's rollout fails on every area, roll it out again with each robot whose
     confirmed path passes through the area left out of the reservations, one at a time; on the
@@ -208,8 +213,9 @@ class JointReplanSettings:
             raise ValueError(
                 f"fine_tune_steps must be at least 0, and 0 without a resolver, got {self.fine_tune_steps}"
             )
-        if self.release_blockers and self.resolver is None:
-            raise ValueError("release_blockers needs a resolver (resolver=shipped or a path)")
+        for name in ("release_blockers", "resolver_holds_idle_partners"):
+            if getattr(self, name) and self.resolver is None:
+                raise ValueError(f"{name} needs a resolver (resolver=shipped or a path)")
         for name, value, least in at_least:
             if value is not None and value < least:
                 raise ValueError(f"{name} must be at least {least} or null, got {value}")

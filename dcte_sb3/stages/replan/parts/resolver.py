@@ -1,5 +1,7 @@
 """The pretrained joint resolver first (``resolver``; the ``resolver_pretrained_on_search_plans``
-assist): its greedy rollout in a pair's area and in each larger area the schedule would try;
+assist): its greedy rollout in a pair's area and in each larger area the schedule would try
+(on each, with the group's idle partners held to their paths first where
+``resolver_holds_idle_partners``);
 where all fail, the same with one confirmed robot released (``release_blockers``,
 :mod:`.release`); then a short fine-tuning of its weights on the area (``fine_tune_steps``),
 before the attempt trains from scratch.
@@ -69,12 +71,17 @@ def resolve_first(group: GroupReplanning, attempt: Attempt) -> Replan | None:
     group.assists.use("resolver_actions_checked_one_step_ahead")
     started, built = time.perf_counter(), []
     plan_without = functools.partial(_inferred, group, attempt, resolver)
+    held = tuple(robot for robot in attempt.unconfirmed if robot not in group.resolver_idle)
     for index, area in _schedule_areas(group, attempt):
-        try:
-            plan = plan_without(area, attempt.unconfirmed)
-        except ValueError as error:  # an area over the canvas (and every larger one), or no joint env
-            record["stopped"] = f"area {index + 1}: {error}"
-            break
+        plan = _held_plan(plan_without, area, held) if held != attempt.unconfirmed else None
+        if plan is not None:
+            record["held_partners"] = [robot + 1 for robot in attempt.unconfirmed if robot not in held]
+        else:
+            try:
+                plan = plan_without(area, attempt.unconfirmed)
+            except ValueError as error:  # an area over the canvas (and every larger one), or no joint env
+                record["stopped"] = f"area {index + 1}: {error}"
+                break
         record["areas"] += 1
         built.append((index, area))
         if plan is not None:
@@ -120,6 +127,15 @@ def _inferred(
         probe = dataclasses.replace(group.window_rules, unconfirmed=unconfirmed).env(group.problem, group.plan, area)
     rested = rested_on_goal(group.plan, area)
     return _kept(probe, rested, resolver_rollout(resolver.model, env), group.settings.drop_needless_waits)
+
+
+def _held_plan(plan_without: PlanWithout, area: CollisionArea, unconfirmed: tuple[int, ...]) -> GreedyRollout | None:
+    """The resolver's kept plan of ``area`` with only ``unconfirmed`` left out of the confirmed
+    paths, the group's idle partners held to theirs (``resolver_holds_idle_partners``)."""
+    try:
+        return plan_without(area, unconfirmed)
+    except ValueError:  # a held partner's path leaves no joint env: left out as before
+        return None
 
 
 def _release(
