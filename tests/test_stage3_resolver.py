@@ -73,6 +73,7 @@ def test_a_window_the_resolver_fails_goes_to_fine_tuning_then_to_training(tmp_pa
     first = details["attempts"][0]
     assert first["resolver"]["result"] == "neither inference nor fine-tuning found a valid joint plan"
     assert first["resolver"]["fine_tune_steps"] >= 16 and first["resolver"]["inference_ms"] >= 0
+    assert sum(first["resolver"]["failed"].values()) == first["resolver"]["areas"] >= 1  # each area's rollout, why
     assert details["solved_by"] == "trained" and first["result"].startswith("solved in")
     assert replan.report.env_steps == first["resolver"]["fine_tune_steps"] + first["env_steps"]
     assert details["planner"] == "joint_per_dqn+resolver"  # nothing searched

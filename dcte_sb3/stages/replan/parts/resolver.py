@@ -14,7 +14,8 @@ greedy joint action at each step taken among those that collide with nothing in 
 kept only where it is a valid joint plan of the group's own env of that area, judged as a
 training's plan is. A rollout is deterministic, so the areas are tried once per set of partners
 left out of the confirmed paths. The attempt record's ``resolver`` says how many areas it tried,
-what it came to (and on which larger area) and in how many milliseconds; the group's
+what it came to (and on which larger area) and in how many milliseconds, and why the rollouts
+that failed did (``failed``: ``collided``, ``out_of_steps`` or ``refused_by_group_env``); the group's
 ``solved_by`` says whether inference, fine-tuning or training ended it.
 """
 
@@ -126,7 +127,13 @@ def _inferred(
     else:
         probe = dataclasses.replace(group.window_rules, unconfirmed=unconfirmed).env(group.problem, group.plan, area)
     rested = rested_on_goal(group.plan, area)
-    return _kept(probe, rested, resolver_rollout(resolver.model, env), group.settings.drop_needless_waits)
+    rollout = resolver_rollout(resolver.model, env)
+    kept = _kept(probe, rested, rollout, group.settings.drop_needless_waits)
+    if kept is None:  # why, tallied in the attempt's record: what the resolver has yet to learn
+        why = ("collided" if rollout.collided else "out_of_steps") if not rollout.solved else "refused_by_group_env"
+        failed = attempt.record["resolver"].setdefault("failed", {})
+        failed[why] = failed.get(why, 0) + 1
+    return kept
 
 
 def _held_plan(plan_without: PlanWithout, area: CollisionArea, unconfirmed: tuple[int, ...]) -> GreedyRollout | None:
