@@ -7,11 +7,11 @@
 seed: 0                # draws the windows, the minibatches and the initial weights
 windows: 10000         # training windows: pair conflicts on generated maps, with the search's plan
 eval_windows: 300      # fresh windows (other maps) measured after each round
-dagger_rounds: 4       # rounds that add the search's plans from where the resolver's rollouts went
+dagger_rounds: 5       # rounds that add the search's plans from where the resolver's rollouts went
 learning_rate: 0.001   # Adam's, for the DQfD steps
 gamma: 0.9             # the TD loss's discount, stage 3's DQN's
-masked_rollouts: false # roll out as stage 3 does (among the joint actions safe one step ahead) in DAgger
-teacher: fewest_steps  # the search's plans it learns: fewest_steps (joint steps) or lowest_cost (sum of costs)
+masked_rollouts: true  # roll out as stage 3 does (among the joint actions safe one step ahead) in DAgger
+teacher: lowest_cost   # the search's plans it learns: fewest_steps (joint steps) or lowest_cost (sum of costs)
 network:
   size: 11             # the canvas's side: the largest window the resolver plans in
   channels: [16, 32, 32]  # the 3 x 3 convolutions' output channels

@@ -65,11 +65,11 @@ class ResolverTraining:
     seed: int = 0
     windows: int = 10000
     eval_windows: int = 300
-    dagger_rounds: int = 4
+    dagger_rounds: int = 5
     learning_rate: float = 1e-3
     gamma: float = 0.9
-    masked_rollouts: bool = False
-    teacher: str = "fewest_steps"
+    masked_rollouts: bool = True
+    teacher: str = "lowest_cost"
     network: ResolverNetwork = field(default_factory=ResolverNetwork)
     families: WindowFamilies = field(default_factory=WindowFamilies)
     settings: PretrainSettings = field(default_factory=PretrainSettings)
