@@ -107,6 +107,16 @@ def test_the_unassisted_settings_leave_only_single_robot_distances():
     assert "stop_at_single_robot_optimum" not in stage1_assists(tuned(), **preset.plan_individually)
 
 
+def test_the_resolver_preset_searches_nothing_at_solve_time_and_says_what_its_parts_use():
+    preset = composed_pipeline("pipeline=dcte_resolver")
+    replan = {key: value for key, value in preset.replan.items() if not key.startswith("_")}
+    JointReplanSettings(**replan)
+    declared = set(stage3_assists(tuned(), **replan))
+    assert not declared & set(JOINT_SEARCH) and search_tag(declared) == ""
+    assert {"resolver_pretrained_on_search_plans", "robot_released_by_resolver"} <= declared
+    assert preset.groups_per_batch == 1 and replan["resolver_holds_idle_partners"]
+
+
 #: every stage-3 part that needs the search, switched off
 SEARCH_PARTS_OFF = {
     "alone_attempts": 0,
