@@ -5,6 +5,7 @@
 defaults:
   - plan_individually: per_dqn
   - replan: joint_dqn
+  - recurring_groups: "off"
 
 _target_: dcte_sb3.pipeline.dcte.DCTEPipeline
 name: dcte

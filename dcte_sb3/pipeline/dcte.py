@@ -11,7 +11,9 @@
    a round whose plan is one of an earlier round's (``returned_to_round`` in its
    ``path_connection`` report) gives the rounds after it the stage 3 its ``after_a_return``
    makes (:func:`_after_a_return`; for ``replan_jointly``, ``alone_first`` off and, with its area
-   search, ``confirm_idle_partners`` on)
+   search, ``confirm_idle_partners`` on); with ``recurring_groups``
+   (:class:`~dcte_sb3.pipeline.recurring.RecurringGroups`), a pair that comes back within a few
+   rounds is replanned with the robots it went round with
 5. and 6. are :class:`~dcte_sb3.pipeline.base.Pipeline`'s: the executor runs the plan, and when
    new obstacles block a remaining path the affected robots go back to stage 1 from where they
    stand while the others keep their remaining paths.
@@ -28,6 +30,7 @@ from dataclasses import dataclass, replace
 from omegaconf import OmegaConf
 
 from dcte_sb3.pipeline.base import Pipeline
+from dcte_sb3.pipeline.recurring import RecurringGroups
 from dcte_sb3.plans.conflicts import cluster_conflicts, detect_conflicts, split_cluster
 from dcte_sb3.plans.plan import CollisionArea, Conflict, Path, Plan, StageReport, as_path
 from dcte_sb3.plans.problem import PlanningProblem
@@ -67,6 +70,8 @@ class DCTEPipeline(Pipeline):
         robots two thirds of a round's groups were robots that two groups of the round before
         had replanned (benchmarks/notes/). The batches, not the workers, decide what each group sees,
         so a run's result does not depend on ``n_jobs``.
+    :param recurring_groups: grows a group that came back within a few rounds with the robots
+        it went round with (:mod:`dcte_sb3.pipeline.recurring`; ``None``: groups as split).
     """
 
     plan_individually: Callable[..., IndividualPaths]
@@ -75,6 +80,7 @@ class DCTEPipeline(Pipeline):
     max_robots: int = 2
     max_event_replans: int = 5
     groups_per_batch: int | None = None
+    recurring_groups: RecurringGroups | None = None
     name: str = "dcte"
 
     def __post_init__(self) -> None:
@@ -121,23 +127,23 @@ class DCTEPipeline(Pipeline):
         prefix = round_name.removesuffix("stage1")
         stage3 = self.replan
         rounds_of_plans: dict[tuple[Path, ...], int] = {}
+        recurring = None if self.recurring_groups is None else replace(self.recurring_groups, rounds=[])
         for round_number in range(1, self.max_rounds + 1):
             started = time.perf_counter()
             conflicts = detect_conflicts(plan)
             clusters = cluster_conflicts(conflicts)
             groups = [group for cluster in clusters for group in split_cluster(cluster, conflicts, self.max_robots)]
-            stages.append(
-                StageReport(
-                    "conflict_detection",
-                    time.perf_counter() - started,
-                    details={
-                        "round": round_number,
-                        "conflicts": len(conflicts),
-                        "clusters": [[robot + 1 for robot in cluster] for cluster in clusters],
-                        "groups": [[robot + 1 for robot in group] for group in groups],
-                    },
-                )
-            )
+            details = {
+                "round": round_number,
+                "conflicts": len(conflicts),
+                "clusters": [[robot + 1 for robot in cluster] for cluster in clusters],
+            }
+            if recurring is not None:
+                groups, grown = recurring.regroup(groups)
+                if grown:
+                    details["grown_groups"] = grown
+            details["groups"] = [[robot + 1 for robot in group] for group in groups]
+            stages.append(StageReport("conflict_detection", time.perf_counter() - started, details=details))
             if not conflicts:
                 return plan, None
             name = f"{prefix}stage3_round{round_number}"
