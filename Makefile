@@ -5,9 +5,9 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 TORCH_PIN ?= torch==2.13.0
-# Two test processes, each test file in one (so the Ray tests run one after another): 8 min
-# against 12 in one process on a 2-core machine.
-PYTEST_ARGS ?= -n 2 --dist loadfile
+# Two test processes, each test file in one (so the Ray tests run one after another), but the
+# golden plans' tests shared out one by one (tests/conftest.py).
+PYTEST_ARGS ?= -n 2 --dist loadgroup
 
 .PHONY: install run test clean
 

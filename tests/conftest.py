@@ -9,6 +9,18 @@ from dcte_sb3.world import load_scenario
 # a 2-core machine extra threads only fight the subprocesses some tests start.
 th.set_num_threads(1)
 
+# The test processes (make test: pytest-xdist's --dist loadgroup) take each test file whole, as
+# --dist loadfile would (the Ray tests one after another, each file's module fixtures built once),
+# but for the files named here, whose tests are shared out one by one: the golden windows take
+# minutes each.
+SHARED_OUT = {"test_golden_plans.py"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.path.name not in SHARED_OUT:
+            item.add_marker(pytest.mark.xdist_group(item.path.name))
+
 
 @pytest.fixture
 def paper3():

@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "plans.py"
+# the stored windows' files, one test each so that the test processes share them out
+WINDOW_FILES = sorted(path.stem for path in (GOLDEN.parents[2] / "benchmarks" / "windows").glob("*.json"))
 
 
 @pytest.fixture(scope="module")
@@ -23,10 +25,17 @@ def test_paper3_seeds_0_to_19_give_the_golden_plans(golden):
     assert golden.differences(stored, golden.paper3_runs()) == []
 
 
-def test_stage3_gives_the_golden_plans_on_every_stored_window(golden):
+def test_every_stored_window_has_a_golden_plan(golden):
     stored = golden.load(golden.WINDOWS)
     assert len(stored) == 15
-    assert golden.differences(stored, golden.window_replans()) == []
+    assert {name.split(": ")[0] for name in stored} == set(WINDOW_FILES)
+
+
+@pytest.mark.parametrize("window_file", WINDOW_FILES)
+def test_stage3_gives_the_golden_plans_on_the_stored_windows(golden, window_file):
+    stored = {name: case for name, case in golden.load(golden.WINDOWS).items() if name.startswith(f"{window_file}: ")}
+    assert stored
+    assert golden.differences(stored, golden.window_replans({window_file})) == []
 
 
 def test_timings_are_left_out_and_nothing_else(golden):

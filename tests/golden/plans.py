@@ -25,6 +25,7 @@ import platform
 import subprocess
 import sys
 import tempfile
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -70,8 +71,9 @@ def paper3_runs() -> dict[str, Any]:
     return dict(sorted(runs.items(), key=lambda item: int(item[0])))
 
 
-def window_replans() -> dict[str, Any]:
-    """Stage 3's default replanning, once, on every stored window of ``benchmarks/windows/``."""
+def window_replans(files: Collection[str] | None = None) -> dict[str, Any]:
+    """Stage 3's default replanning, once, on every stored window of ``benchmarks/windows/``
+    (of the files named by their stems in ``files``, where given: the tests take them apart)."""
     import hydra.utils
     import torch
 
@@ -89,6 +91,8 @@ def window_replans() -> dict[str, Any]:
     out = {}
     for paths in STORED_WINDOWS.values():
         for path in paths:
+            if files is not None and path.stem not in files:
+                continue
             for name, problem, plan, group, margin in stored_windows(path):
                 torch.manual_seed(0)
                 result = replan(problem, plan, group, detect_conflicts(plan), RunContext(agent=agent), margin=margin)
