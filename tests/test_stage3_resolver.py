@@ -178,3 +178,26 @@ def test_a_partner_another_group_replans_is_not_held(tmp_path):
                            resolver_holds_idle_partners=True, search_areas=False, max_areas=1, max_attempts=1,
                            **_SEARCH_PARTS_OFF)  # fmt: skip
     assert all("held_partners" not in attempt.get("resolver", {}) for attempt in replan.report.details["attempts"])
+
+
+def _out_and_back():
+    """Two robots that each step into the middle of an open 3 x 3 grid and back, meeting there at
+    t = 1: each ends its window on the cell it starts it on, and nothing else moves."""
+    from dcte_sb3.plans.plan import Plan
+    from dcte_sb3.plans.problem import PlanningProblem
+
+    grid = np.zeros((3, 3), dtype=bool)
+    plan = Plan((((1, 0), (1, 1), (1, 0)), ((0, 1), (1, 1), (0, 1))))
+    return PlanningProblem(grid, ((1, 0), (0, 1)), ((1, 0), (0, 1))), plan
+
+
+def test_a_window_whose_robots_end_where_they_start_is_solved_with_no_step(tmp_path):
+    # Such a window's env is solved at its reset. Its episodes step away and back, and no such
+    # episode is a valid plan, so every rollout, fine-tuning and training was refused
+    # ("refused_by_group_env" on the dense maps) and the group failed.
+    problem, plan, replan = _replan(_resolver(tmp_path, taught=False), case=_out_and_back, fine_tune_steps=0)
+    assert replan.report.details["solved_by"] == "inference"
+    assert replan.segments == (((1, 0),), ((0, 1),))
+    area = replan.area
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    assert detect_conflicts(spliced) == []

@@ -77,10 +77,18 @@ def greedy_rollout(
     :param act: the action for an observation, where it is not the plain greedy one (the
         resolver's, among the safe joint actions).
     :param stop_at_collision: end the episode at its first collision (it is unsolved then).
+
+    An env whose robots are all on their goals at its reset, free for good, is solved with no
+    step: the rollout is that one position. (A window of stage 3 can be such an env: each robot
+    back at its cell where the window ends. The env plays on from its reset, so the episode it
+    would play steps away and back, and no such episode is a valid plan:
+    :func:`~dcte_sb3.search.joint_rules.is_valid_joint_plan`.)
     """
     obs, info = env.reset(seed=0, options=options)
-    act = act or _greedy_policy(model, env.observation_space)
     positions = [[tuple(map(int, cell)) for cell in info["positions"]]]
+    if info["is_success"]:
+        return GreedyRollout(positions=positions, success=True, collided=False)
+    act = act or _greedy_policy(model, env.observation_space)
     collided = False
     while True:
         obs, _, terminated, truncated, info = env.step(act(obs))

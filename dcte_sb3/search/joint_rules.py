@@ -25,9 +25,10 @@ _CHUNK_TRANSITIONS = 1_000_000
 def is_valid_joint_plan(env: GridWorldEnv, positions: Sequence[np.ndarray]) -> bool:
     """Whether ``positions[t][i]`` (robot i's ``(row, col)`` at step t, from ``env``'s reset
     state) is an episode ``env`` could play: within its step limit, a stop or one move per robot
-    and step, no collision (:func:`colliding_steps`), and success at the last step and not before."""
+    and step, no collision (:func:`colliding_steps`), and success at the last step and not before.
+    The reset state alone is a plan of no step where it is a success already."""
     cells = np.asarray(positions, dtype=np.int64)
-    if cells.ndim != 3 or not 2 <= len(cells) <= env.max_episode_steps + 1 or cells.shape[1:] != (env.n_robots, 2):
+    if cells.ndim != 3 or not 1 <= len(cells) <= env.max_episode_steps + 1 or cells.shape[1:] != (env.n_robots, 2):
         return False
     if not (cells[0] == env.starts).all() or ((cells < 0) | (cells >= env.grid.shape)).any():
         return False
