@@ -8,8 +8,10 @@ per run: its scenario and pipeline, whether it solved and why not, its stage-3 g
 ended (``solved_by``; a group that ended by inference with a robot released counts as
 ``released``, not ``by_inference``), the fine-tunings tried and solved, the seconds of each kind,
 and of the robots released, how many rested on their goals when the window started and how many
-were in a later round's group (replanned after their release). A group cut short by the run's time
-limit is not recorded by the run and is not counted.
+were in a later round's group (replanned after their release); the last round with a group; and
+the resolver's rollouts that failed, by why (``rollouts_collided``, ``rollouts_out_of_steps``,
+``rollouts_refused_by_group_env``: the attempt records' ``resolver.failed``). A group cut short by
+the run's time limit is not recorded by the run and is not counted.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rows import write_rows  # noqa: E402
 
 KINDS = ("by_inference", "released", "fine_tuned", "trained", "failed")
+ROLLOUT_FAILURES = ("collided", "out_of_steps", "refused_by_group_env")
 
 
 def groups_of(result: dict) -> list[tuple[int, dict]]:
@@ -49,7 +52,7 @@ def kind_of(group: dict) -> str:
 def run_row(result: dict, commit: str) -> dict:
     """The row of one run (see the module docstring)."""
     groups = groups_of(result)
-    counts, seconds = Counter(), Counter()
+    counts, seconds, rollouts_failed = Counter(), Counter(), Counter()
     fine_tunings = fine_tunings_solved = 0
     released, resting, replanned_later = [], 0, 0
     for round_number, group in groups:
@@ -58,6 +61,7 @@ def run_row(result: dict, commit: str) -> dict:
         seconds[kind] += float(group.get("wall_time_s", 0.0))
         for attempt in group.get("attempts", []):
             resolver = attempt.get("resolver") or {}
+            rollouts_failed.update(resolver.get("failed") or {})
             if "fine_tune_steps" in resolver:
                 fine_tunings += 1
                 fine_tunings_solved += str(resolver.get("result", "")).startswith("solved by fine-tuning")
@@ -81,6 +85,8 @@ def run_row(result: dict, commit: str) -> dict:
         "fine_tunings_solved": fine_tunings_solved,
         "released_resting": resting,
         "released_replanned_later": replanned_later,
+        "rounds": max((round_number for round_number, _ in groups), default=0),
+        **{f"rollouts_{why}": rollouts_failed[why] for why in ROLLOUT_FAILURES},
         "failure": result.get("failure") or "",
     }
     return row
@@ -96,7 +102,7 @@ def main() -> None:
     if not files:
         parser.exit(2, f"stage3_groups: no result.json under {', '.join(map(str, args.runs))}\n")
     rows = [run_row(json.loads(path.read_text()), args.commit) for path in files]
-    columns = ("scenario", "pipeline", "success", "groups", *KINDS, "fine_tunings", "released_replanned_later")
+    columns = ("scenario", "success", "rounds", "groups", *KINDS, "fine_tunings", "rollouts_refused_by_group_env")
     print(" | ".join(columns))
     for row in rows:
         print(" | ".join(str(row[column]) for column in columns))
