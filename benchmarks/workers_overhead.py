@@ -1,7 +1,7 @@
 """The cost of ``workers=ray`` against ``workers=local`` (issues 13 and 44), paired in one run.
 
     python benchmarks/workers_overhead.py [--pairs 3] [--cases paper3 room16 room32]
-        [--backends local ray local_no_ahead] [--csv rows.csv]
+        [--backends local ray local_no_ahead ray_nice0] [--csv rows.csv]
 
 Each trial runs the same ``dcte-run`` once per backend, in an order that rotates between trials,
 and reads the pipeline's wall time from ``result.json``. The Ray run's wall
@@ -42,6 +42,8 @@ BACKENDS = {
     "ray": ["workers=ray", "workers.num_cpus=2"],
     # local workers without train-ahead, which Ray does not have: Ray's overhead like for like
     "local_no_ahead": ["workers=local", "n_jobs=2", "workers.train_ahead=false"],
+    # Ray's actors at the run's own nice value, not Ray's 15
+    "ray_nice0": ["workers=ray", "workers.num_cpus=2", "workers.worker_niceness=0"],
 }
 
 

@@ -55,6 +55,8 @@ def test_an_address_ray_init_would_not_take_is_refused(address):
 def test_bad_ray_settings_are_refused():
     with pytest.raises(ValueError, match="num_cpus_per_task must be positive"):
         RayWorkers(num_cpus_per_task=0)
+    with pytest.raises(ValueError, match="worker_niceness must be 0 to 19 or null"):
+        RayWorkers(worker_niceness=-1)
 
 
 def test_importing_the_package_does_not_import_ray():
@@ -67,17 +69,19 @@ def test_the_pool_starts_warm_actors_once_and_sends_them_every_later_job():
     """Two batches of jobs, as stage 1 and a round of stage 3 send them: the same two actors
     (one per CPU) run all of them, with torch's optimizer machinery and what this process has
     imported of dcte_sb3 (the stages) imported before the first job; only the first batch pays
-    the start-up; a job's own exception comes back as itself."""
+    the start-up; a job's own exception comes back as itself; the actors run at the nice value
+    the run gave its local Ray."""
 
     import dcte_sb3.stages.replan  # noqa: F401  (as a run has: what the actors import at their start)
 
     def where(job):
-        return os.getpid(), all(name in sys.modules for name in ("torch._dynamo", "dcte_sb3.stages.replan"))
+        warm = all(name in sys.modules for name in ("torch._dynamo", "dcte_sb3.stages.replan"))
+        return os.getpid(), warm and os.nice(0) == 3
 
     def fails(job):
         raise ValueError(f"bad job {job}")
 
-    workers = RayWorkers(num_cpus=2)
+    workers = RayWorkers(num_cpus=2, worker_niceness=3)
     first, second = [], []
     try:
         workers.run(where, [0, 1, 2], lambda job, result: first.append(result))

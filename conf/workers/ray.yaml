@@ -5,3 +5,4 @@ address: null          # null or local: start a local Ray; auto: join this machi
 num_cpus_per_task: 1   # CPUs Ray reserves per actor (each runs one torch thread): one actor per that many CPUs
 num_cpus: null         # CPUs of a local Ray (null: all); ignored when joining a cluster
 max_in_flight: null    # most jobs at once, the pool's largest size (null: as many as the cluster's CPUs hold)
+worker_niceness: null   # nice value of a local Ray's actors, 0 to 19 (null: Ray's 15); a cluster's nodes set their own

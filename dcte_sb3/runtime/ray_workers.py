@@ -135,6 +135,9 @@ class RayWorkers:
     :param num_cpus: CPUs of a local Ray (``None``: all); ignored when joining a cluster.
     :param max_in_flight: the most jobs running at once, the pool's largest size (``None``: as
         many as the cluster's CPUs hold).
+    :param worker_niceness: the nice value of a local Ray's workers, the actors of the pool
+        (0 to 19; ``None``: Ray's own, 15, which makes them yield the CPU to every other process
+        of the machine, Ray's own among them); ignored when joining a cluster, whose nodes set it.
     :param name: the workers' label in ``result.json``.
     """
 
@@ -142,6 +145,7 @@ class RayWorkers:
     num_cpus_per_task: float = 1.0
     num_cpus: int | None = None
     max_in_flight: int | None = None
+    worker_niceness: int | None = None
     name: str = "ray"
     #: how many jobs ran on each Ray node (its id), over the run: ``result.json``'s
     #: ``tasks_per_node``
@@ -162,6 +166,8 @@ class RayWorkers:
             value = getattr(self, key)
             if value is not None and int(value) < 1:
                 raise ValueError(f"workers.{key} must be at least 1 or null, got {value}")
+        if self.worker_niceness is not None and not 0 <= int(self.worker_niceness) <= 19:
+            raise ValueError(f"workers.worker_niceness must be 0 to 19 or null, got {self.worker_niceness}")
 
     @property
     def runs_in_process(self) -> bool:
@@ -182,6 +188,8 @@ class RayWorkers:
             options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
             if self.starts_local_ray:
                 options["num_cpus"] = self.num_cpus
+                if self.worker_niceness is not None:
+                    options["_system_config"] = {"worker_niceness": int(self.worker_niceness)}
             # ray.init installs its own SIGTERM handler, which exits at once; the run's handler
             # must stay, so that SIGTERM stops the remote work and records an interrupted run.
             handlers = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
