@@ -16,6 +16,11 @@ th.set_num_threads(1)
 SHARED_OUT = {"test_golden_plans.py"}
 
 
+def pytest_configure(config):
+    # pytest-xdist declares its marker; without it (pytest -p no:xdist) --strict-markers would refuse it
+    config.addinivalue_line("markers", "xdist_group(name): the tests of one test process (pytest-xdist)")
+
+
 def pytest_collection_modifyitems(items):
     for item in items:
         if item.path.name not in SHARED_OUT:

@@ -191,13 +191,15 @@ def _out_and_back():
     return PlanningProblem(grid, ((1, 0), (0, 1)), ((1, 0), (0, 1))), plan
 
 
-def test_a_window_whose_robots_end_where_they_start_is_solved_with_no_step(tmp_path):
+def test_a_window_whose_robots_end_where_they_start_keeps_them_waiting_there(tmp_path):
     # Such a window's env is solved at its reset. Its episodes step away and back, and no such
     # episode is a valid plan, so every rollout, fine-tuning and training was refused
-    # ("refused_by_group_env" on the dense maps) and the group failed.
+    # ("refused_by_group_env" on the dense maps) and the group failed. Its plan is no step, and
+    # each robot waits on its cell to the window's end: the rest of its path keeps its timing.
     problem, plan, replan = _replan(_resolver(tmp_path, taught=False), case=_out_and_back, fine_tune_steps=0)
     assert replan.report.details["solved_by"] == "inference"
-    assert replan.segments == (((1, 0),), ((0, 1),))
     area = replan.area
+    waits = [end - area.t_start + 1 for end in area.robot_ends]
+    assert area.t_start == 0 and replan.segments == (((1, 0),) * waits[0], ((0, 1),) * waits[1])
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
-    assert detect_conflicts(spliced) == []
+    assert detect_conflicts(spliced) == [] and [set(path) for path in spliced.paths] == [{(1, 0)}, {(0, 1)}]

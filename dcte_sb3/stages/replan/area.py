@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +12,9 @@ from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footpr
 from dcte_sb3.plans.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.plans.problem import PlanningProblem
 from dcte_sb3.stages.replan.settings import ConfirmedAs
+
+if TYPE_CHECKING:
+    from dcte_sb3.rl.callbacks import GreedyRollout
 
 STAGE = "joint_replanning"
 
@@ -27,6 +30,22 @@ class Replan:
     area: CollisionArea
     segments: tuple[Path, ...] | None
     report: StageReport
+
+
+def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...]:
+    """A solved plan of ``area``'s window as its robots' segments, in map cells.
+
+    A plan of no step (the window's env was solved at its reset: each robot ends the window on
+    the cell it starts it on, free from then on) keeps each robot waiting on its cell up to its
+    end step, rather than cut its excursion out: a cut moves the rest of its path earlier, which
+    can give back the conflict the excursion had settled (on a dense map two groups then came
+    back in turn to the last round). Stage 4 drops the waits where that adds no conflict
+    (:func:`~dcte_sb3.plans.splice.remove_needless_waits`).
+    """
+    paths = [[area.to_global(cell) for cell in plan.path(k)] for k in range(len(area.robots))]
+    if len(plan.positions) == 1:
+        paths = [path * (end - area.t_start + 1) for path, end in zip(paths, area.robot_ends)]
+    return tuple(tuple(path) for path in paths)
 
 
 def collision_area(

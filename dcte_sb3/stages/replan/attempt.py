@@ -18,7 +18,7 @@ from dcte_sb3.rl.agent import model_factory
 from dcte_sb3.rl.training import TrainingResult
 from dcte_sb3.runtime.ahead import PRESUMED
 from dcte_sb3.stages.individual import robot_seed
-from dcte_sb3.stages.replan.area import Replan, pairs
+from dcte_sb3.stages.replan.area import Replan, pairs, window_segments
 from dcte_sb3.stages.replan.parts.alone import AloneArea, alone_first, robot_alone
 from dcte_sb3.stages.replan.parts.blocker import unconfirm
 from dcte_sb3.stages.replan.parts.idle_partners import hold_idle_partners
@@ -247,5 +247,4 @@ def finish(
     group.details["solved_by"] = "trained"
     record["first_success_step"] = result.first_success_step
     area = training.area
-    segments = tuple(tuple(area.to_global(cell) for cell in result.best.path(k)) for k in range(len(area.robots)))
-    return Replan(area, segments, group.report(True))
+    return Replan(area, window_segments(area, result.best), group.report(True))

@@ -35,7 +35,7 @@ from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver, resolver_rollout
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.search.joint_rules import is_valid_joint_plan
-from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_env
+from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_env, window_segments
 from dcte_sb3.stages.replan.parts.release import PlanWithout, released_blocker
 from dcte_sb3.stages.replan.plan_check import judged
 
@@ -259,5 +259,4 @@ def _replan(group: GroupReplanning, attempt: Attempt, area: CollisionArea, plan:
         }
     attempt.record["cost"] = plan.cost
     group.details["solved_by"] = how
-    segments = tuple(tuple(area.to_global(cell) for cell in plan.path(k)) for k in range(len(area.robots)))
-    return Replan(area, segments, group.report(True))
+    return Replan(area, window_segments(area, plan), group.report(True))
