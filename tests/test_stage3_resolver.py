@@ -203,16 +203,3 @@ def test_a_window_whose_robots_end_where_they_start_keeps_them_waiting_there(tmp
     assert area.t_start == 0 and replan.segments == (((1, 0),) * waits[0], ((0, 1),) * waits[1])
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert detect_conflicts(spliced) == [] and [set(path) for path in spliced.paths] == [{(1, 0)}, {(0, 1)}]
-
-
-def test_a_robot_of_a_plan_of_no_step_waits_only_where_no_other_robot_passes():
-    # Robot 3 passes robot 1's cell at t = 1 (robot 1's excursion let it by): waiting there
-    # would stand in its way, so robot 1's excursion is cut out; robot 2's cell stays free.
-    from dcte_sb3.plans.plan import CollisionArea, Plan
-    from dcte_sb3.rl.callbacks import GreedyRollout
-    from dcte_sb3.stages.replan.area import window_segments
-
-    plan = Plan((((1, 0), (1, 1), (1, 0), (2, 1)), ((0, 1), (1, 1), (0, 1)), ((2, 0), (1, 0), (0, 0))))
-    area = CollisionArea(robots=(0, 1), rows=(0, 3), cols=(0, 3), t_start=0, t_end=2, conflict_cells=((1, 1),))
-    no_step = GreedyRollout(positions=[[(1, 0), (0, 1)]], success=True, collided=False)
-    assert window_segments(area, no_step, plan) == (((1, 0),), ((0, 1),) * 3)

@@ -32,26 +32,19 @@ class Replan:
     report: StageReport
 
 
-def window_segments(area: CollisionArea, rollout: GreedyRollout, plan: Plan) -> tuple[Path, ...]:
-    """A solved plan (``rollout``) of ``area``'s window as its robots' segments, in map cells.
+def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...]:
+    """A solved plan of ``area``'s window as its robots' segments, in map cells.
 
     A plan of no step (the window's env was solved at its reset: each robot ends the window on
-    the cell it starts it on) keeps each robot waiting on its cell up to its end step, so that the
-    rest of its path keeps its timing, where no other robot of ``plan`` is on that cell meanwhile.
-    The env does not check that: a local goal that is not the robot's last cell counts from the
-    window's start, and a robot that waits there stands in the way of a robot its excursion let
-    by (on a dense map, a cycle of two groups to the last round). Where another robot passes, the
-    excursion is cut out instead, and the rest of the path comes earlier, as any shorter plan of
-    a window makes it. Stage 4 drops the waits where that adds no conflict
+    the cell it starts it on, free from then on) keeps each robot waiting on its cell up to its
+    end step, rather than cut its excursion out: a cut moves the rest of its path earlier, which
+    can give back the conflict the excursion had settled (on a dense map two groups then came
+    back in turn to the last round). Stage 4 drops the waits where that adds no conflict
     (:func:`~dcte_sb3.plans.splice.remove_needless_waits`).
     """
-    paths = [[area.to_global(cell) for cell in rollout.path(k)] for k in range(len(area.robots))]
-    if len(rollout.positions) == 1:
-        others = [robot for robot in range(plan.n_robots) if robot not in area.robots]
-        for k, (path, end) in enumerate(zip(paths, area.robot_ends)):
-            steps = range(area.t_start, end + 1)
-            if not any(plan.position(other, t) == path[0] for other in others for t in steps):
-                paths[k] = path * len(steps)
+    paths = [[area.to_global(cell) for cell in plan.path(k)] for k in range(len(area.robots))]
+    if len(plan.positions) == 1:
+        paths = [path * (end - area.t_start + 1) for path, end in zip(paths, area.robot_ends)]
     return tuple(tuple(path) for path in paths)
 
 

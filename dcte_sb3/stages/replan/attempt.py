@@ -247,4 +247,4 @@ def finish(
     group.details["solved_by"] = "trained"
     record["first_success_step"] = result.first_success_step
     area = training.area
-    return Replan(area, window_segments(area, result.best, group.plan), group.report(True))
+    return Replan(area, window_segments(area, result.best), group.report(True))

@@ -259,4 +259,4 @@ def _replan(group: GroupReplanning, attempt: Attempt, area: CollisionArea, plan:
         }
     attempt.record["cost"] = plan.cost
     group.details["solved_by"] = how
-    return Replan(area, window_segments(area, plan, group.plan), group.report(True))
+    return Replan(area, window_segments(area, plan), group.report(True))
