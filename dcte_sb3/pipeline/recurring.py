@@ -51,7 +51,7 @@ class RecurringGroups:
     def regroup(self, groups: Sequence[Group]) -> tuple[list[Group], list[dict[str, list[int]]]]:
         """This round's groups, those that came back grown, and what grew (robots 1-based: the
         group as split, the robots added); the round is remembered as regrouped."""
-        grown: list[Group] = []
+        regrouped: list[Group] = []
         taken = {robot for group in groups for robot in group}
         record: list[dict[str, list[int]]] = []
         for group in groups:
@@ -60,9 +60,9 @@ class RecurringGroups:
             if added:
                 taken.update(added)
                 record.append({"group": [r + 1 for r in group], "added": [r + 1 for r in added]})
-            grown.append(tuple(sorted((*group, *added))))
-        self.rounds.append(tuple(grown))
-        return grown, record
+            regrouped.append(tuple(sorted((*group, *added))))
+        self.rounds.append(tuple(regrouped))
+        return regrouped, record
 
     def _companions(self, group: Group) -> set[int]:
         """The robots that shared a group with one of ``group``'s since the first of the last

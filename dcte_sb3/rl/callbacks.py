@@ -78,8 +78,8 @@ def greedy_rollout(
         resolver's, among the safe joint actions).
     :param stop_at_collision: end the episode at its first collision (it is unsolved then).
 
-    An env whose robots are all on their goals at its reset, free for good, is solved with no
-    step: the rollout is that one position. (A window of stage 3 can be such an env: each robot
+    An env whose robots all count as on their goals at its reset is solved with no step: the
+    rollout is that one position. (A window of stage 3 can be such an env: each robot
     back at its cell where the window ends. The env plays on from its reset, so the episode it
     would play steps away and back, and no such episode is a valid plan:
     :func:`~dcte_sb3.search.joint_rules.is_valid_joint_plan`.)

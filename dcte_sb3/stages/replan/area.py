@@ -36,10 +36,13 @@ def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...
     """A solved plan of ``area``'s window as its robots' segments, in map cells.
 
     A plan of no step (the window's env was solved at its reset: each robot ends the window on
-    the cell it starts it on, free from then on) keeps each robot waiting on its cell up to its
-    end step, rather than cut its excursion out: a cut moves the rest of its path earlier, which
-    can give back the conflict the excursion had settled (on a dense map two groups then came
-    back in turn to the last round). Stage 4 drops the waits where that adds no conflict
+    the cell it starts it on) keeps each robot waiting on its cell up to its end step, so that
+    the rest of its path keeps its timing, rather than cut its excursion out. Neither is checked
+    against the other robots: the env counts a local goal that is not a robot's last cell from
+    the window's start, so a robot may wait where another passes, and the next round's conflict
+    detection finds it. On the dense tuning maps the waits solved more runs than the cut, or
+    than waits only where no other robot passes (benchmarks/notes/2026-12-25-refused-plans-and-
+    recurring-groups.md). Stage 4 drops the waits where that adds no conflict
     (:func:`~dcte_sb3.plans.splice.remove_needless_waits`).
     """
     paths = [[area.to_global(cell) for cell in plan.path(k)] for k in range(len(area.robots))]
