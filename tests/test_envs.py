@@ -413,6 +413,25 @@ def test_a_final_goal_reserved_for_good_is_refused():
         JointActionGridEnv(grid, [(0, 0)], [(0, 2)], reservations=parked, final_goals=[True, False])
 
 
+def test_a_goal_held_to_a_step_counts_once_no_reservation_crosses_it_by_then():
+    # A robot starting on its window exit (0, 1), held there to step 3: a confirmed robot passes
+    # it at step 2, and again at step 5, after the hold. Counted from the start, the env is
+    # solved at its reset; held, the robot must step aside for the pass at 2 and come back.
+    grid = np.zeros((1, 3), dtype=bool)
+    reservations = SpaceTimeReservations.from_cells([(2, (0, 1)), (5, (0, 1))], (1, 3))
+    open_exit = JointActionGridEnv(grid, [(0, 1)], [(0, 1)], reservations=reservations)
+    held = JointActionGridEnv(grid, [(0, 1)], [(0, 1)], reservations=reservations, goals_held_to=[3])
+    assert open_exit.goal_from.tolist() == [0] and held.goal_from.tolist() == [3]
+    assert open_exit.reset(seed=0)[1]["is_success"] and not held.reset(seed=0)[1]["is_success"]
+    assert fewest_steps_to_success(held) == 3
+    rewards = [held.step(action)[1] for action in (LEFT, STOP, RIGHT)]
+    assert rewards == [0.0, 0.0, 1.0] and held.at_goal.all() and held.t == 3
+    # held to a step past the reservations' horizon: the last pass counts, as for a final goal
+    assert JointActionGridEnv(grid, [(0, 0)], [(0, 1)], reservations=reservations, goals_held_to=[99]).goal_from[0] == 6
+    with pytest.raises(ValueError, match="goals_held_to must give one step per robot"):
+        JointActionGridEnv(grid, [(0, 0)], [(0, 1)], reservations=reservations, goals_held_to=[1, 2])
+
+
 def test_from_paths_rejects_conflicting_confirmed_paths_unless_told():
     paths = [[(0, 0), (0, 1)], [(0, 2), (0, 1)]]
     with pytest.raises(ValueError, match="both hold cell"):

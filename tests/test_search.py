@@ -17,10 +17,13 @@ from dcte_sb3.search.joint_states import (
 from dcte_sb3.world.grid import MOVES
 
 
-def random_env(rng: np.random.Generator, n_robots: int, first_on_goal: bool = False) -> JointActionGridEnv | None:
+def random_env(
+    rng: np.random.Generator, n_robots: int, first_on_goal: bool = False, held_goals: bool = False
+) -> JointActionGridEnv | None:
     """A small random window: obstacles, often reservations, random options (robot 1 starting
-    on its goal if ``first_on_goal``). The reference search steps the env once per state and
-    joint action, so three robots get tiny windows."""
+    on its goal if ``first_on_goal``; with ``held_goals``, sometimes goals held to a step). The
+    reference search steps the env once per state and joint action, so three robots get tiny
+    windows."""
     rows, cols = (int(n) for n in rng.integers(2, 5 if n_robots < 3 else 4, size=2))
     grid = rng.random((rows, cols)) < 0.2
     free = np.argwhere(~grid)
@@ -53,6 +56,8 @@ def random_env(rng: np.random.Generator, n_robots: int, first_on_goal: bool = Fa
             max_episode_steps=int(rng.integers(1, 10 if n_robots < 3 else 5)),
             # goals that count only once the reservations have left them for good
             final_goals=[bool(flag) for flag in rng.random(n_robots) < 0.3],
+            # or only up to a step (a window's exit, held to the window's end)
+            goals_held_to=[int(t) for t in rng.integers(0, 8, n_robots)] if held_goals and rng.random() < 0.4 else None,
         )
     except ValueError:  # a goal walled off from its start, or reserved for good
         return None
@@ -60,7 +65,7 @@ def random_env(rng: np.random.Generator, n_robots: int, first_on_goal: bool = Fa
 
 def test_the_layered_search_agrees_with_stepping_the_env_on_random_windows():
     rng = np.random.default_rng(0)
-    cases = [random_env(rng, n_robots) for n_robots in [1] * 40 + [2] * 60 + [3] * 20]
+    cases = [random_env(rng, n_robots, held_goals=True) for n_robots in [1] * 40 + [2] * 60 + [3] * 20]
     envs = [env for env in cases if env is not None]
     outcomes = []
     for env in envs:

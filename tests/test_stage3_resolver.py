@@ -203,3 +203,36 @@ def test_a_window_whose_robots_end_where_they_start_keeps_them_waiting_there(tmp
     assert area.t_start == 0 and replan.segments == (((1, 0),) * waits[0], ((0, 1),) * waits[1])
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     assert detect_conflicts(spliced) == [] and [set(path) for path in spliced.paths] == [{(1, 0)}, {(0, 1)}]
+
+
+def _out_and_back_passed():
+    """:func:`_out_and_back` with a third robot, in no conflict, that steps onto robot 1's cell
+    (1, 0) at t = 1, while robot 1 is out, and back."""
+    from dcte_sb3.plans.plan import Plan
+    from dcte_sb3.plans.problem import PlanningProblem
+
+    problem, plan = _out_and_back()
+    passing = ((2, 0), (1, 0), (2, 0))
+    return (
+        PlanningProblem(problem.grid, (*problem.starts, (2, 0)), (*problem.goals, (2, 0))),
+        Plan((*plan.paths, passing)),
+    )
+
+
+@pytest.mark.parametrize("hold", [False, True])
+def test_a_window_exit_held_to_the_windows_end_keeps_its_robot_out_of_a_passing_robots_way(tmp_path, hold):
+    # Counted from the window's start, robot 1's exit is reached at the reset and it waits
+    # there where robot 3 passes at t = 1; held to its end step, the window is not solved until
+    # robot 1 has stepped aside for robot 3 and back.
+    problem, plan, replan = _replan(
+        _resolver(tmp_path, taught=False), case=_out_and_back_passed, fine_tune_steps=0, hold_local_goals=hold
+    )
+    area = replan.area
+    assert replan.segments is not None and area.robots == (0, 1)
+    spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
+    conflicts = detect_conflicts(spliced)
+    if not hold:
+        assert replan.segments[0] == ((1, 0),) * (area.robot_ends[0] + 1)
+        assert {c.robots for c in conflicts} == {(0, 2)}
+    else:
+        assert conflicts == [] and spliced.paths[0][1] != (1, 0) and _spliced_is_valid(problem, plan, replan)

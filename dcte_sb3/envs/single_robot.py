@@ -64,6 +64,10 @@ Options (keyword-only), shared with :class:`~dcte_sb3.envs.JointActionGridEnv`:
     robot resting there then would be run into; a goal reserved for good is refused. The
     default episode limit grows by that wait. Stage 3 sets it for a robot replanning alone
     around another's held path, which may cross its goal after it arrives.
+:param goals_held_to: per robot, the step (the env's clock) to which it stays on its goal once
+    there, such as the end of a window whose exit it is: its goal counts as reached only from
+    the step after the last at which a reservation holds it up to that step, since a robot
+    waiting there would be run into. Stage 3's ``hold_local_goals``.
 :param render_mode: ``ansi`` or ``rgb_array``.
 """
 

@@ -38,11 +38,12 @@ def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...
     A plan of no step (the window's env was solved at its reset: each robot ends the window on
     the cell it starts it on) keeps each robot waiting on its cell up to its end step, so that
     the rest of its path keeps its timing, rather than cut its excursion out. Neither is checked
-    against the other robots: the env counts a local goal that is not a robot's last cell from
-    the window's start, so a robot may wait where another passes, and the next round's conflict
-    detection finds it. On the dense tuning maps the waits solved more runs than the cut, or
-    than waits only where no other robot passes (benchmarks/notes/2026-12-25-refused-plans-and-
-    recurring-groups.md). Stage 4 drops the waits where that adds no conflict
+    against the other robots unless the env holds the exits (``hold_local_goals``): else it
+    counts a robot's exit from the window's start, so a robot may wait where another passes,
+    and the next round's conflict detection finds it. On the dense tuning maps the waits solved
+    more runs than the cut, or than waits only where no other robot passes
+    (benchmarks/notes/2026-12-25-refused-plans-and-recurring-groups.md). Stage 4 drops the
+    waits where that adds no conflict
     (:func:`~dcte_sb3.plans.splice.remove_needless_waits`).
     """
     paths = [[area.to_global(cell) for cell in plan.path(k)] for k in range(len(area.robots))]
@@ -172,31 +173,45 @@ def window_env(
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     unconfirmed: Sequence[int] = (),
+    hold_local_goals: bool = False,
 ) -> JointActionGridEnv:
     """The joint env of ``area``: its window of the grid, each robot from its cell at
-    ``t_start`` to its cell at its end step, the confirmed robots' paths as obstacles."""
+    ``t_start`` to its cell at its end step, the confirmed robots' paths as obstacles; with
+    ``hold_local_goals``, each robot's exit held to its end step (the env's ``goals_held_to``,
+    its clock starting at ``t_start``)."""
     static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin, unconfirmed)
     window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
     starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
     goals = [area.to_local(plan.position(robot, end)) for robot, end in zip(area.robots, area.robot_ends)]
+    if hold_local_goals:
+        options = {**options, "goals_held_to": [end - area.t_start for end in area.robot_ends]}
     return JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
 
 
 @dataclass(frozen=True)
 class WindowRules:
     """How a window's joint env is built, beside its area: the joint env's ``options``, how
-    the confirmed paths become obstacles and their safety margin (the settings' knobs), and
-    the conflict partners left out of the confirmed paths (``unconfirmed``)."""
+    the confirmed paths become obstacles and their safety margin, whether the robots' exits are
+    held to their end steps (the settings' knobs), and the conflict partners left out of the
+    confirmed paths (``unconfirmed``)."""
 
     options: dict[str, Any] = field(default_factory=dict)
     confirmed_paths_as: ConfirmedAs = "reservations"
     safety_margin: int = 0
     unconfirmed: tuple[int, ...] = ()
+    hold_local_goals: bool = False
 
     def env(self, problem: PlanningProblem, plan: Plan, area: CollisionArea) -> JointActionGridEnv:
         """The joint env of ``area`` under these rules (:func:`window_env`)."""
         return window_env(
-            problem, plan, area, self.options, self.confirmed_paths_as, self.safety_margin, self.unconfirmed
+            problem,
+            plan,
+            area,
+            self.options,
+            self.confirmed_paths_as,
+            self.safety_margin,
+            self.unconfirmed,
+            self.hold_local_goals,
         )
 
 

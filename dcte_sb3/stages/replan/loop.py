@@ -262,7 +262,8 @@ class GroupReplanning:
         rested = rested_on_goal(self.plan, area)
         if any(rested):
             record["rested"] = list(rested)
-        area_env = functools.partial(window_env, self.problem, self.plan, area)
+        hold = self.settings.hold_local_goals
+        area_env = functools.partial(window_env, self.problem, self.plan, area, hold_local_goals=hold)
         return Attempt(len(self.details["attempts"]) - 1, area, record, rested, area_env, self.partners)
 
     def skip_area(self, attempt: Attempt, why: str) -> object:
@@ -285,7 +286,9 @@ class GroupReplanning:
         """How the group's window envs are built: its options, the settings' obstacles, and
         its conflict partners left out of the confirmed paths."""
         settings = self.settings
-        return WindowRules(self.options, settings.confirmed_paths_as, settings.safety_margin, self.partners)
+        return WindowRules(
+            self.options, settings.confirmed_paths_as, settings.safety_margin, self.partners, settings.hold_local_goals
+        )
 
     def last_area(self) -> CollisionArea:
         return self.areas[-1] if self.areas else self.area(0)

@@ -68,6 +68,12 @@ class JointReplanSettings:
     (the paper) or ``both``."""
     safety_margin: int = 0
     """Cells around confirmed paths that also count as obstacles (``static``)."""
+    hold_local_goals: bool = False
+    """A robot's window exit (its cell at its end step) counts as reached only from the step
+    after the last at which a confirmed path passes it up to that end step (the joint env's
+    ``goals_held_to``): the robot may wait there to the window's end, so a plan that parks it
+    where another robot passes is not a solved one. ``False``: the exit counts from the window's
+    start, and a window whose robots end where they start is solved at once."""
     give_up_steps: int | None = 16000
     """An attempt that has not solved one greedy rollout after this many env steps per robot
     beyond the first ends there and the next attempt starts (``None``: each attempt trains its

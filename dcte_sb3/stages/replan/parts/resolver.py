@@ -35,7 +35,7 @@ from dcte_sb3.rl.callbacks import GreedyRollout
 from dcte_sb3.rl.resolver import RESOLVER_ENV, ROBOTS, PretrainedResolver, load_resolver, resolver_rollout
 from dcte_sb3.rl.training import train_on_grid
 from dcte_sb3.search.joint_rules import is_valid_joint_plan
-from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_env, window_segments
+from dcte_sb3.stages.replan.area import Replan, rested_on_goal, window_segments
 from dcte_sb3.stages.replan.parts.release import PlanWithout, released_blocker
 from dcte_sb3.stages.replan.plan_check import judged
 
@@ -181,11 +181,9 @@ def _release(
 def _canvas_env(
     group: GroupReplanning, area: CollisionArea, unconfirmed: tuple[int, ...], resolver: PretrainedResolver
 ) -> JointActionGridEnv:
-    settings = group.settings
     options = RESOLVER_ENV | {"observation_kwargs": {"size": resolver.canvas}}
-    return window_env(
-        group.problem, group.plan, area, options, settings.confirmed_paths_as, settings.safety_margin, unconfirmed
-    )
+    rules = dataclasses.replace(group.window_rules, options=options, unconfirmed=unconfirmed)
+    return rules.env(group.problem, group.plan, area)
 
 
 def _kept(
