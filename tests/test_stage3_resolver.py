@@ -219,7 +219,7 @@ def _out_and_back_passed():
     )
 
 
-@pytest.mark.parametrize("hold", [False, True])
+@pytest.mark.parametrize("hold", ["none", "unmoved", "all"])
 def test_a_window_exit_held_to_the_windows_end_keeps_its_robot_out_of_a_passing_robots_way(tmp_path, hold):
     # Counted from the window's start, robot 1's exit is reached at the reset and it waits
     # there where robot 3 passes at t = 1; held to its end step, the window is not solved until
@@ -231,8 +231,29 @@ def test_a_window_exit_held_to_the_windows_end_keeps_its_robot_out_of_a_passing_
     assert replan.segments is not None and area.robots == (0, 1)
     spliced = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
     conflicts = detect_conflicts(spliced)
-    if not hold:
+    if hold == "none":
         assert replan.segments[0] == ((1, 0),) * (area.robot_ends[0] + 1)
         assert {c.robots for c in conflicts} == {(0, 2)}
     else:
         assert conflicts == [] and spliced.paths[0][1] != (1, 0) and _spliced_is_valid(problem, plan, replan)
+
+
+def test_unmoved_holds_only_the_exits_of_a_window_whose_robots_all_end_where_they_start():
+    from dcte_sb3.plans.plan import Plan
+    from dcte_sb3.plans.problem import PlanningProblem
+
+    problem, plan = _out_and_back_passed()
+    # robot 2 ends its window on (0, 2), not where it starts: the window's robots move
+    moved_problem = PlanningProblem(problem.grid, problem.starts, (problem.goals[0], (0, 2), problem.goals[2]))
+    moved_plan = Plan((plan.paths[0], ((0, 1), (1, 1), (0, 2)), plan.paths[2]))
+    held = {}
+    for name, (case_problem, case_plan) in {"unmoved": (problem, plan), "moved": (moved_problem, moved_plan)}.items():
+        area = collision_area(case_problem, case_plan, (0, 1), detect_conflicts(case_plan), margin=2)
+        for hold in ("none", "unmoved", "all"):
+            env = window_env(case_problem, case_plan, area, {}, hold_local_goals=hold)
+            held[name, hold] = env.goal_from.tolist()
+    # robot 3 passes robot 1's exit (1, 0) at t = 1: held, it counts from t = 2
+    assert held["unmoved", "none"] == [0, 0] and held["unmoved", "unmoved"] == held["unmoved", "all"] == [2, 0]
+    assert held["moved", "none"] == held["moved", "unmoved"] == [0, 0] and held["moved", "all"] == [2, 0]
+    with pytest.raises(ValueError, match="hold_local_goals must be one of none, unmoved, all, got 'yes'"):
+        JointReplanSettings(hold_local_goals="yes")

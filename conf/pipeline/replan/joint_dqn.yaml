@@ -26,10 +26,10 @@ max_areas: 6                       # areas tried (each larger) before the group 
 seeds_per_area: 2                  # attempts, each with its own seed, on one area before it grows
 confirmed_paths_as: reservations   # reservations | static (the paper) | both
 safety_margin: 0                   # cells around confirmed paths that are obstacles too (static)
-# A robot's window exit counts as reached only once no confirmed path passes it before its end
-# step, where it may wait (false: from the window's start; a window whose robots end where they
-# start is then solved at once).
-hold_local_goals: false
+# Which windows hold a robot's exit to its end step (it counts as reached only once no confirmed
+# path passes it by then): none, unmoved (windows whose robots all end where they start, whose
+# plan of no step waits there to the end steps) or all.
+hold_local_goals: none
 # An attempt with no solved greedy rollout after this many env steps per robot beyond the first
 # ends, and the next one starts (null: each attempt trains its whole budget).
 give_up_steps: 16000

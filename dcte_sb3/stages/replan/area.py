@@ -11,7 +11,7 @@ import numpy as np
 from dcte_sb3.envs import JointActionGridEnv, SpaceTimeReservations, path_footprint
 from dcte_sb3.plans.plan import CollisionArea, Conflict, Path, Plan, StageReport
 from dcte_sb3.plans.problem import PlanningProblem
-from dcte_sb3.stages.replan.settings import ConfirmedAs
+from dcte_sb3.stages.replan.settings import ConfirmedAs, HeldExits
 
 if TYPE_CHECKING:
     from dcte_sb3.rl.callbacks import GreedyRollout
@@ -173,17 +173,17 @@ def window_env(
     confirmed_paths_as: ConfirmedAs = "reservations",
     safety_margin: int = 0,
     unconfirmed: Sequence[int] = (),
-    hold_local_goals: bool = False,
+    hold_local_goals: HeldExits = "none",
 ) -> JointActionGridEnv:
     """The joint env of ``area``: its window of the grid, each robot from its cell at
-    ``t_start`` to its cell at its end step, the confirmed robots' paths as obstacles; with
-    ``hold_local_goals``, each robot's exit held to its end step (the env's ``goals_held_to``,
-    its clock starting at ``t_start``)."""
+    ``t_start`` to its cell at its end step, the confirmed robots' paths as obstacles, and the
+    robots' exits held to their end steps where ``hold_local_goals`` says (the env's
+    ``goals_held_to``, its clock starting at ``t_start``)."""
     static, reservations = confirmed_obstacles(problem, plan, area, confirmed_paths_as, safety_margin, unconfirmed)
     window = problem.grid[area.rows[0] : area.rows[1], area.cols[0] : area.cols[1]]
     starts = [area.to_local(plan.position(robot, area.t_start)) for robot in area.robots]
     goals = [area.to_local(plan.position(robot, end)) for robot, end in zip(area.robots, area.robot_ends)]
-    if hold_local_goals:
+    if hold_local_goals == "all" or (hold_local_goals == "unmoved" and starts == goals):
         options = {**options, "goals_held_to": [end - area.t_start for end in area.robot_ends]}
     return JointActionGridEnv(window, starts, goals, static_reserved=static, reservations=reservations, **options)
 
@@ -199,7 +199,7 @@ class WindowRules:
     confirmed_paths_as: ConfirmedAs = "reservations"
     safety_margin: int = 0
     unconfirmed: tuple[int, ...] = ()
-    hold_local_goals: bool = False
+    hold_local_goals: HeldExits = "none"
 
     def env(self, problem: PlanningProblem, plan: Plan, area: CollisionArea) -> JointActionGridEnv:
         """The joint env of ``area`` under these rules (:func:`window_env`)."""

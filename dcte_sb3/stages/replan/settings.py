@@ -13,6 +13,8 @@ from dataclasses import dataclass, fields
 from typing import Any, Literal
 
 ConfirmedAs = Literal["reservations", "static", "both"]
+HeldExits = Literal["none", "unmoved", "all"]
+HELD_EXITS = ("none", "unmoved", "all")
 
 
 #: The knobs that need the joint search ([search]), and the part (``conf/pipeline/replan/parts/``)
@@ -68,12 +70,13 @@ class JointReplanSettings:
     (the paper) or ``both``."""
     safety_margin: int = 0
     """Cells around confirmed paths that also count as obstacles (``static``)."""
-    hold_local_goals: bool = False
-    """A robot's window exit (its cell at its end step) counts as reached only from the step
-    after the last at which a confirmed path passes it up to that end step (the joint env's
-    ``goals_held_to``): the robot may wait there to the window's end, so a plan that parks it
-    where another robot passes is not a solved one. ``False``: the exit counts from the window's
-    start, and a window whose robots end where they start is solved at once."""
+    hold_local_goals: HeldExits = "none"
+    """Which windows hold each robot's exit (its cell at its end step) to its end step: the
+    exit counts as reached only from the step after the last at which a confirmed path passes
+    it up to then (the joint env's ``goals_held_to``). ``unmoved``: only windows whose robots
+    all end where they start, whose plan of no step keeps them waiting there to their end steps
+    (:func:`~dcte_sb3.stages.replan.area.window_segments`), so that it is no plan where another
+    robot passes; ``all``: every window; ``none``: the exits count from the window's start."""
     give_up_steps: int | None = 16000
     """An attempt that has not solved one greedy rollout after this many env steps per robot
     beyond the first ends there and the next attempt starts (``None``: each attempt trains its
@@ -177,6 +180,8 @@ class JointReplanSettings:
 
     def __post_init__(self) -> None:
         self._check_counts()
+        if self.hold_local_goals not in HELD_EXITS:
+            raise ValueError(f"hold_local_goals must be one of {', '.join(HELD_EXITS)}, got {self.hold_local_goals!r}")
         self._check_rewards()
         self._check_reroute()
         if self.retry_model is not None and not isinstance(self.retry_model, Mapping):
