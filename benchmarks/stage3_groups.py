@@ -10,8 +10,11 @@ ended (``solved_by``; a group that ended by inference with a robot released coun
 and of the robots released, how many rested on their goals when the window started and how many
 were in a later round's group (replanned after their release); the last round with a group; and
 the resolver's rollouts that failed, by why (``rollouts_collided``, ``rollouts_out_of_steps``,
-``rollouts_refused_by_group_env``: the attempt records' ``resolver.failed``). A group cut short by
-the run's time limit is not recorded by the run and is not counted.
+``rollouts_refused_by_group_env``: the attempt records' ``resolver.failed``); the seconds of stage
+1 (``stage1_s``, every decentralized planning of the run) and of stage 3 (``stage3_s``, its groups'
+own wall times summed: work, which exceeds the elapsed time where groups run side by side), and
+the run's sum of costs and lower bound. A group cut short by the run's time limit is not
+recorded by the run and is not counted.
 """
 
 from __future__ import annotations
@@ -86,10 +89,19 @@ def run_row(result: dict, commit: str) -> dict:
         "released_resting": resting,
         "released_replanned_later": replanned_later,
         "rounds": max((round_number for round_number, _ in groups), default=0),
+        "stage1_s": round(stage_seconds(result, "decentralized_planning"), 2),
+        "stage3_s": round(stage_seconds(result, "joint_replanning"), 2),
+        "sum_of_costs": result.get("sum_of_costs"),
+        "lower_bound": result.get("lower_bound"),
         **{f"rollouts_{why}": rollouts_failed[why] for why in ROLLOUT_FAILURES},
         "failure": result.get("failure") or "",
     }
     return row
+
+
+def stage_seconds(result: dict, name: str) -> float:
+    """The wall time of every report of stage ``name`` in the run, summed."""
+    return sum(float(stage.get("wall_time_s", 0.0)) for stage in result.get("stages", []) if stage.get("name") == name)
 
 
 def main() -> None:
