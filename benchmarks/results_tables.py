@@ -64,6 +64,8 @@ def failures(csv_path: Path) -> str:
 STOP_RULE_PAIRS = (
     ("dcte+search", "joint_dqn+search", "stopped at a known optimum"),
     ("dcte_unassisted", "joint_dqn", "unassisted"),
+    # the resolver's trainings stop as dcte_unassisted's do; it learned from a search offline
+    ("dcte_resolver", "joint_dqn", "unassisted, stage 3 by the pretrained resolver"),
 )
 
 

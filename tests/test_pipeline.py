@@ -170,6 +170,9 @@ def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds
     connections = [stage.details for stage in result.stages if stage.name == "path_connection"]
     assert [details.get("returned_to_round") for details in connections] == [None, 1, 1, 1]
     assert calls == [(True, False), (True, False), (False, True), (False, True)]
+    # the plan it gave up on is on the record (a failed run has no paths), and it is the round's
+    unresolved = connections[-1]["unresolved_paths"]
+    assert "unresolved_paths" not in connections[0] and detect_conflicts(Plan(tuple(tuple(map(tuple, path)) for path in unresolved)))
 
 
 def test_the_rounds_after_a_return_keep_every_other_setting_and_any_other_stage_3():
@@ -312,3 +315,16 @@ def test_contacts_before_a_stage6_interruption_fail_the_run():
     assert plan_faults(scenario, result.plan) == []  # the grid sees nothing wrong ...
     assert not result.success  # ... but the contact counts
     assert "robots 1 and 2: contact at 0.5 s" in result.failure
+
+
+def test_a_round_whose_every_group_fails_ends_the_run_with_its_plan_on_the_record():
+    def stage3(problem, plan, group, conflicts, context, round_name="stage3", replanned=None):
+        area = collision_area(problem, plan, group, conflicts, 1)
+        return Replan(area, None, StageReport("joint_replanning", 0.0, 0, False, {}))
+
+    scenario = make_scenario(np.zeros((3, 5), dtype=bool), [((1, 0), (1, 4)), ((1, 4), (1, 0))])
+    result = DCTEPipeline(astar_individual_paths, stage3).run(scenario, RunContext(agent=None))
+    assert not result.success and result.failure == "stage 3 found no joint plan for robots 1, 2 in round 1"
+    (detection,) = [stage.details for stage in result.stages if stage.name == "conflict_detection"]
+    unresolved = Plan(tuple(tuple(map(tuple, path)) for path in detection["unresolved_paths"]))
+    assert unresolved.paths[0][0] == (1, 0) and unresolved.paths[0][-1] == (1, 4) and detect_conflicts(unresolved)

@@ -166,7 +166,10 @@ class DCTEPipeline(Pipeline):
                     area = replan.area
                     plan = splice_paths(plan, area.robots, area.t_start, area.t_end, replan.segments, area.robot_ends)
             if len(failed) == len(groups):
-                # Nothing changed, so another round would pose the same problems again.
+                # Nothing changed, so another round would pose the same problems again. The
+                # round's plan goes on its record: the run has no other, and what its windows
+                # hold can then be searched offline.
+                details["unresolved_paths"] = plan.to_lists()
                 robots_text = "; ".join(", ".join(str(robot + 1) for robot in group) for group in failed)
                 return None, f"stage 3 found no joint plan for robots {robots_text} in round {round_number}"
             started = time.perf_counter()
@@ -179,6 +182,7 @@ class DCTEPipeline(Pipeline):
                 stage3 = _after_a_return(stage3)
             stages.append(StageReport("path_connection", time.perf_counter() - started, details=details))
         if detect_conflicts(plan):
+            details["unresolved_paths"] = plan.to_lists()  # the last path connection's
             return None, f"conflicts remain after max_rounds={self.max_rounds}"
         return plan, None
 
