@@ -171,8 +171,8 @@ def test_a_round_whose_plan_is_an_earlier_rounds_turns_alone_first_off_and_holds
     assert [details.get("returned_to_round") for details in connections] == [None, 1, 1, 1]
     assert calls == [(True, False), (True, False), (False, True), (False, True)]
     # the plan it gave up on is on the record (a failed run has no paths), and it is the round's
-    unresolved = connections[-1]["unresolved_paths"]
-    assert "unresolved_paths" not in connections[0] and detect_conflicts(Plan(tuple(tuple(map(tuple, path)) for path in unresolved)))
+    unresolved = Plan(tuple(tuple(map(tuple, path)) for path in connections[-1]["unresolved_paths"]))
+    assert "unresolved_paths" not in connections[0] and detect_conflicts(unresolved)
 
 
 def test_the_rounds_after_a_return_keep_every_other_setting_and_any_other_stage_3():
