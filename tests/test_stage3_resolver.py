@@ -257,3 +257,17 @@ def test_unmoved_holds_only_the_exits_of_a_window_whose_robots_all_end_where_the
     assert held["moved", "none"] == held["moved", "unmoved"] == [0, 0] and held["moved", "all"] == [2, 0]
     with pytest.raises(ValueError, match="hold_local_goals must be one of none, unmoved, all, got 'yes'"):
         JointReplanSettings(hold_local_goals="yes")
+
+
+def test_with_every_exit_held_a_plan_keeps_each_robot_on_its_exit_to_its_end_step():
+    from dcte_sb3.plans.plan import CollisionArea
+    from dcte_sb3.rl.callbacks import GreedyRollout
+    from dcte_sb3.stages.replan.area import window_segments
+
+    # a window from t = 2 whose robots end at steps 6 and 5; the plan arrives in two steps
+    area = CollisionArea((0, 1), (1, 4), (0, 3), 2, 6, ((1, 1),), ends=(6, 5))
+    plan = GreedyRollout([[(0, 0), (0, 2)], [(0, 1), (1, 2)], [(0, 2), (2, 2)]], success=True, collided=False)
+    moved = window_segments(area, plan)
+    assert moved == (((1, 0), (1, 1), (1, 2)), ((1, 2), (2, 2), (3, 2)))  # the rest comes earlier
+    waiting = window_segments(area, plan, wait_to_ends=True)
+    assert waiting == (moved[0] + ((1, 2),) * 2, moved[1] + ((3, 2),))  # to steps 6 and 5

@@ -32,8 +32,10 @@ class Replan:
     report: StageReport
 
 
-def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...]:
-    """A solved plan of ``area``'s window as its robots' segments, in map cells.
+def window_segments(area: CollisionArea, plan: GreedyRollout, wait_to_ends: bool = False) -> tuple[Path, ...]:
+    """A solved plan of ``area``'s window as its robots' segments, in map cells; with
+    ``wait_to_ends`` (``hold_local_goals=all``, whose env holds every exit to its end step) each
+    robot that arrives before its end step waits on its exit up to it, as a plan of no step does.
 
     A plan of no step (the window's env was solved at its reset: each robot ends the window on
     the cell it starts it on) keeps each robot waiting on its cell up to its end step, so that
@@ -47,8 +49,8 @@ def window_segments(area: CollisionArea, plan: GreedyRollout) -> tuple[Path, ...
     (:func:`~dcte_sb3.plans.splice.remove_needless_waits`).
     """
     paths = [[area.to_global(cell) for cell in plan.path(k)] for k in range(len(area.robots))]
-    if len(plan.positions) == 1:
-        paths = [path * (end - area.t_start + 1) for path, end in zip(paths, area.robot_ends)]
+    if wait_to_ends or len(plan.positions) == 1:
+        paths = [path + path[-1:] * (end - area.t_start + 1 - len(path)) for path, end in zip(paths, area.robot_ends)]
     return tuple(tuple(path) for path in paths)
 
 

@@ -247,4 +247,5 @@ def finish(
     group.details["solved_by"] = "trained"
     record["first_success_step"] = result.first_success_step
     area = training.area
-    return Replan(area, window_segments(area, result.best), group.report(True))
+    waits = group.settings.hold_local_goals == "all"
+    return Replan(area, window_segments(area, result.best, wait_to_ends=waits), group.report(True))

@@ -76,7 +76,10 @@ class JointReplanSettings:
     it up to then (the joint env's ``goals_held_to``). ``unmoved``: only windows whose robots
     all end where they start, whose plan of no step keeps them waiting there to their end steps
     (:func:`~dcte_sb3.stages.replan.area.window_segments`), so that it is no plan where another
-    robot passes; ``all``: every window; ``none``: the exits count from the window's start."""
+    robot passes; ``all``: every window, and each robot of its plan that arrives before its end
+    step waits on its exit to it, where a plan's segment otherwise ends on arrival and the rest
+    of the robot's path comes earlier, unchecked against the others (stage 4 drops the waits where
+    that adds no conflict); ``none``: the exits count from the window's start."""
     give_up_steps: int | None = 16000
     """An attempt that has not solved one greedy rollout after this many env steps per robot
     beyond the first ends there and the next attempt starts (``None``: each attempt trains its

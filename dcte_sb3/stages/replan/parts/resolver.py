@@ -257,4 +257,5 @@ def _replan(group: GroupReplanning, attempt: Attempt, area: CollisionArea, plan:
         }
     attempt.record["cost"] = plan.cost
     group.details["solved_by"] = how
-    return Replan(area, window_segments(area, plan), group.report(True))
+    waits = group.settings.hold_local_goals == "all"
+    return Replan(area, window_segments(area, plan, wait_to_ends=waits), group.report(True))
