@@ -115,7 +115,6 @@ def test_the_resolver_preset_searches_nothing_at_solve_time_and_says_what_its_pa
     assert not declared & set(JOINT_SEARCH) and search_tag(declared) == ""
     assert {"resolver_pretrained_on_search_plans", "robot_released_by_resolver"} <= declared
     assert preset.groups_per_batch == 1 and replan["resolver_holds_idle_partners"]
-    assert replan["hold_local_goals"] == "unmoved"
 
 
 #: every stage-3 part that needs the search, switched off

@@ -7,10 +7,7 @@
 # workers' parallelism, and pairs no longer undo each other's plans in the same round. No joint
 # search at solve time: the resolver learned from an exhaustive search's plans of generated maps
 # offline (the resolver_pretrained_on_search_plans assist), and the trainings stop as
-# dcte_unassisted's do. A window whose robots all end where they start holds their exits to their
-# end steps (replan.hold_local_goals: unmoved), so that its plan of no step, which keeps them
-# waiting there, is no plan where a confirmed robot passes. Chosen on the dense_tuning maps
-# (benchmarks/notes/).
+# dcte_unassisted's do. Chosen on the dense_tuning maps (benchmarks/notes/).
 #   dcte-run pipeline=dcte_resolver
 defaults:
   - dcte_unassisted
@@ -21,5 +18,3 @@ defaults:
 
 name: dcte_resolver
 groups_per_batch: 1
-replan:
-  hold_local_goals: unmoved
