@@ -1,4 +1,5 @@
-"""The checks of a grid env's inputs: each bad one is a ``ValueError`` that names it."""
+"""The checks of a grid env's inputs (each bad one is a ``ValueError`` that names it), and the
+step from which each goal held to a step counts (``goals_held_from``)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dcte_sb3.envs.reservations import SpaceTimeReservations
+from dcte_sb3.envs.reservations import FREE, SpaceTimeReservations
 from dcte_sb3.world.grid import in_bounds
 
 
@@ -74,3 +75,28 @@ def per_robot_rewards(rewards: Sequence[float] | None, n_robots: int) -> np.ndar
     if array.shape != (n_robots,):
         raise ValueError(f"leave_goal_rewards must give one reward per robot ({n_robots}), got {list(rewards)}")
     return array
+
+
+def goals_held_from(
+    goal_from: np.ndarray,
+    goals: np.ndarray,
+    goals_held_to: Sequence[int] | None,
+    reservations: SpaceTimeReservations | None,
+) -> np.ndarray:
+    """``goal_from`` (per robot, the first step its goal counts) with each robot's goal held to
+    step ``goals_held_to[i]`` (the env's clock): it counts only from the step after the last at
+    which a reservation holds it up to then, since the robot stays on it that long."""
+    if goals_held_to is None:
+        return goal_from
+    if len(goals_held_to) != len(goals):
+        raise ValueError(f"goals_held_to must give one step per robot ({len(goals)}), got {list(goals_held_to)}")
+    if reservations is None:
+        return goal_from
+    goal_from = goal_from.copy()
+    for robot, until in enumerate(goals_held_to):
+        row, col = goals[robot]
+        last = min(int(until), reservations.horizon - 1)
+        held = np.nonzero(reservations.holder[: last + 1, row, col] != FREE)[0]
+        if len(held):
+            goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
+    return goal_from

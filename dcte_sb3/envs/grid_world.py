@@ -12,7 +12,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from dcte_sb3.envs.grid_inputs import check_options, check_robots, per_robot_rewards, static_mask
+from dcte_sb3.envs.grid_inputs import check_options, check_robots, goals_held_from, per_robot_rewards, static_mask
 from dcte_sb3.envs.observations import GridLayout, ObservationEncoder, make_encoder
 from dcte_sb3.envs.rendering import render_image, render_text
 from dcte_sb3.envs.reservations import FREE, SpaceTimeReservations
@@ -85,7 +85,7 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
         check_options(self.grid, reservations, start_time, render_mode, self.metadata["render_modes"], shaping_gamma)
         start_distances = self._start_distances()
         self.goal_from = self._goal_from(final_goals, reservations, start_time)
-        self.goal_from = self._held_goals(goals_held_to, reservations, start_time)
+        self.goal_from = goals_held_from(self.goal_from, self.goals, goals_held_to, reservations)
         self.max_episode_steps = self._episode_limit(max_episode_steps, start_distances, start_time)
         self.terminate_on_collision = terminate_on_collision
         self.terminate_on_hit = terminate_on_hit
@@ -171,28 +171,6 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             held = np.nonzero(reservations.holder[:, row, col] != FREE)[0]
             if len(held) and held[-1] == reservations.horizon - 1:
                 raise ValueError(f"robot {robot + 1} goal {self.goals[robot].tolist()} is reserved for good")
-            if len(held):
-                goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
-        return goal_from
-
-    def _held_goals(
-        self, goals_held_to: Sequence[int] | None, reservations: SpaceTimeReservations | None, start_time: int
-    ) -> np.ndarray:
-        """``goal_from`` with each robot's goal held to step ``goals_held_to[i]`` (the env's
-        clock): it counts only from the step after the last at which a reservation holds it up
-        to then, since the robot stays on it that long."""
-        goal_from = self.goal_from
-        if goals_held_to is None:
-            return goal_from
-        if len(goals_held_to) != self.n_robots:
-            raise ValueError(f"goals_held_to must give one step per robot ({self.n_robots}), got {list(goals_held_to)}")
-        if reservations is None:
-            return goal_from
-        goal_from = goal_from.copy()
-        for robot, until in enumerate(goals_held_to):
-            row, col = self.goals[robot]
-            last = min(int(until), reservations.horizon - 1)
-            held = np.nonzero(reservations.holder[: last + 1, row, col] != FREE)[0]
             if len(held):
                 goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
         return goal_from
