@@ -166,14 +166,13 @@ class GridWorldEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(f"final_goals must give one flag per robot ({self.n_robots}), got {list(final_goals)}")
         if reservations is None:
             return goal_from
-        for robot in np.nonzero(np.asarray(final_goals, dtype=bool))[0]:
+        final = np.asarray(final_goals, dtype=bool)
+        for robot in np.nonzero(final)[0]:
             row, col = self.goals[robot]
-            held = np.nonzero(reservations.holder[:, row, col] != FREE)[0]
-            if len(held) and held[-1] == reservations.horizon - 1:
+            if reservations.holder[-1, row, col] != FREE:
                 raise ValueError(f"robot {robot + 1} goal {self.goals[robot].tolist()} is reserved for good")
-            if len(held):
-                goal_from[robot] = max(goal_from[robot], int(held[-1]) + 1)
-        return goal_from
+        # a final goal is held to the reservations' last step; the others to none (-1)
+        return goals_held_from(goal_from, self.goals, np.where(final, reservations.horizon - 1, -1), reservations)
 
     # --- the subclass hook --------------------------------------------------------------------
     def robot_moves(self, action: int) -> np.ndarray:
