@@ -247,5 +247,5 @@ def finish(
     group.details["solved_by"] = "trained"
     record["first_success_step"] = result.first_success_step
     area = training.area
-    waits = group.settings.hold_local_goals == "all"
-    return Replan(area, window_segments(area, result.best, wait_to_ends=waits), group.report(True))
+    segments = window_segments(area, result.best, wait_to_ends=group.settings.waits_on_exits)
+    return Replan(area, segments, group.report(True))

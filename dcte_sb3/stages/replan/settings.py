@@ -198,6 +198,11 @@ class JointReplanSettings:
                     f" joint search at solve time; turn them off ({' '.join(parts)}) or use pipeline=dcte_unassisted"
                 )
 
+    @property
+    def waits_on_exits(self) -> bool:
+        """Each robot of a window's plan waits on its exit to its end step (``hold_local_goals=all``)."""
+        return self.hold_local_goals == "all"
+
     def search_parts(self) -> dict[str, Any]:
         """The settings of the parts that need the joint search ([search]), by name."""
         return {name: getattr(self, name) for name in SEARCH_PARTS}

@@ -257,5 +257,4 @@ def _replan(group: GroupReplanning, attempt: Attempt, area: CollisionArea, plan:
         }
     attempt.record["cost"] = plan.cost
     group.details["solved_by"] = how
-    waits = group.settings.hold_local_goals == "all"
-    return Replan(area, window_segments(area, plan, wait_to_ends=waits), group.report(True))
+    return Replan(area, window_segments(area, plan, wait_to_ends=group.settings.waits_on_exits), group.report(True))
